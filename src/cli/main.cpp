@@ -1,0 +1,2 @@
+#include "common/error.h"
+int main() { return 0; }

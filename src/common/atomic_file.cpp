@@ -1,0 +1,62 @@
+#include "common/atomic_file.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "common/error.h"
+
+namespace sgdrive {
+
+AtomicPath::AtomicPath(std::string target)
+    : target_(std::move(target)), temp_(target_ + ".tmp-" + std::to_string(getpid())) {
+  std::filesystem::path parent = std::filesystem::path(target_).parent_path();
+  std::error_code ec;
+  if (!parent.empty()) std::filesystem::create_directories(parent, ec);
+  std::filesystem::remove(temp_, ec);
+}
+
+AtomicPath::~AtomicPath() {
+  if (!committed_) {
+    std::error_code ec;
+    std::filesystem::remove(temp_, ec);
+  }
+}
+
+void AtomicPath::commit() {
+  int fd = ::open(temp_.c_str(), O_RDONLY);
+  if (fd >= 0) {
+    ::fsync(fd);
+    ::close(fd);
+  }
+  if (std::rename(temp_.c_str(), target_.c_str()) != 0)
+    fail("{}: cannot write file ({})", target_, std::strerror(errno));
+  committed_ = true;
+}
+
+void write_file_atomic(const std::string& path, std::string_view content) {
+  AtomicPath out(path);
+  {
+    std::ofstream f(out.temp_path(), std::ios::binary);
+    if (!f) fail("{}: cannot create file ({})", path, std::strerror(errno));
+    f.write(content.data(), static_cast<std::streamsize>(content.size()));
+    if (!f) fail("{}: write failed ({})", path, std::strerror(errno));
+  }
+  out.commit();
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) fail("{}: cannot open file", path);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+}  // namespace sgdrive

@@ -1,0 +1,42 @@
+#include "common/config.h"
+
+#include <fstream>
+#include <sstream>
+
+namespace sgdrive {
+
+nlohmann::json read_json_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) fail("{}: cannot open file", path);
+  std::stringstream text;
+  text << in.rdbuf();
+  try {
+    return nlohmann::json::parse(text.str());
+  } catch (const nlohmann::json::parse_error& e) {
+    fail("{}: invalid JSON at byte {}", path, e.byte);
+  }
+}
+
+ConfigReader::ConfigReader(nlohmann::json object, std::string where)
+    : object_(std::move(object)), where_(std::move(where)) {
+  if (object_.is_null()) object_ = nlohmann::json::object();
+  if (!object_.is_object()) fail("{}: expected a JSON object, got {}", where_, object_.type_name());
+}
+
+ConfigReader ConfigReader::from_file(const std::string& path) {
+  return ConfigReader(read_json_file(path), path);
+}
+
+ConfigReader ConfigReader::child(const std::string& key) {
+  used_.insert(key);
+  nlohmann::json sub = has(key) ? object_.at(key) : nlohmann::json::object();
+  if (!sub.is_object()) fail("{}: field '{}' must be an object", where_, key);
+  return ConfigReader(std::move(sub), where_ + ": " + key);
+}
+
+void ConfigReader::finish() const {
+  for (const auto& item : object_.items())
+    if (!used_.count(item.key())) fail("{}: unknown field '{}'", where_, item.key());
+}
+
+}  // namespace sgdrive

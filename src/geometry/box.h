@@ -1,0 +1,23 @@
+// Oriented boxes: agent footprints and the ego vehicle (navsim.md §3.3 corner order).
+#pragma once
+
+#include <array>
+
+#include "geometry/se2.h"
+
+namespace sgdrive {
+
+struct OrientedBox {
+  SE2 center;          // box centre and heading
+  double length = 0;   // along heading
+  double width = 0;    // across
+
+  // Corners in NAVSIM's order: front-left, rear-left, rear-right, front-right.
+  std::array<Vec2, 4> corners() const;
+  // Closed test (boundary counts as inside).
+  bool contains(Vec2 p) const;
+  // Separating-axis test; touching counts as overlapping.
+  bool overlaps(const OrientedBox& other) const;
+};
+
+}  // namespace sgdrive

@@ -1,0 +1,53 @@
+// Open polylines parameterised by arc length: lane baselines, routes, centerlines.
+#pragma once
+
+#include <vector>
+
+#include "geometry/se2.h"
+
+namespace sgdrive {
+
+struct PolylineProjection {
+  double s = 0;        // arc length of the closest point
+  double distance = 0; // Euclidean distance to it
+  double lateral = 0;  // signed offset, > 0 left of the direction of travel
+  size_t segment = 0;  // index i of the segment [i, i+1] holding the closest point
+  Vec2 point;
+};
+
+class Polyline {
+ public:
+  Polyline() = default;
+  explicit Polyline(std::vector<Vec2> points);
+
+  const std::vector<Vec2>& points() const { return points_; }
+  const std::vector<double>& arc_lengths() const { return s_; }  // cumulative, s_[0] = 0
+  size_t size() const { return points_.size(); }
+  bool empty() const { return points_.empty(); }
+  double length() const { return s_.empty() ? 0.0 : s_.back(); }
+  const Vec2& front() const { return points_.front(); }
+  const Vec2& back() const { return points_.back(); }
+
+  // Point / heading / pose at arc length s, clamped to [0, length].
+  Vec2 point_at(double s) const;
+  double heading_at(double s) const;  // direction of the segment holding s
+  SE2 pose_at(double s) const { return {point_at(s), heading_at(s)}; }
+
+  PolylineProjection project(Vec2 p) const;
+
+  // Points every `step` metres (plus the end point).
+  Polyline resampled(double step) const;
+  // Sub-polyline between two arc lengths.
+  Polyline slice(double s0, double s1) const;
+  // Shifted by `offset` metres to the left (negative: right), along each vertex's averaged normal.
+  Polyline offset(double offset) const;
+  Polyline reversed() const;
+
+ private:
+  size_t segment_at(double s) const;
+
+  std::vector<Vec2> points_;
+  std::vector<double> s_;
+};
+
+}  // namespace sgdrive
