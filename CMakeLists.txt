@@ -39,6 +39,14 @@ endfunction()
 # Torch-free libraries (DESIGN.md boundaries): they never include libtorch.
 sgdrive_library(sgdrive_common common fmt::fmt spdlog::spdlog nlohmann_json::nlohmann_json
                 Threads::Threads ${STB_LIBRARY})
+# configs/**/*.json compiled into the binary.
+file(GLOB_RECURSE preset_files CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/configs/*.json)
+set(presets_cpp ${CMAKE_BINARY_DIR}/generated/presets.cpp)
+add_custom_command(OUTPUT ${presets_cpp}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${presets_cpp} -DCONFIG_DIR=${CMAKE_SOURCE_DIR}/configs
+          -P ${CMAKE_SOURCE_DIR}/cmake/embed_presets.cmake
+  DEPENDS ${preset_files} ${CMAKE_SOURCE_DIR}/cmake/embed_presets.cmake)
+target_sources(sgdrive_common PRIVATE ${presets_cpp})
 sgdrive_library(sgdrive_geometry geometry sgdrive_common GEOS::geos_c)
 sgdrive_library(sgdrive_scene scene sgdrive_geometry SQLite::SQLite3)
 sgdrive_library(sgdrive_world world sgdrive_scene)

@@ -16,6 +16,12 @@ uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
 
 }  // namespace
 
+uint64_t hash_string(std::string_view text) {
+  uint64_t h = 0xcbf29ce484222325ull;
+  for (unsigned char c : text) h = (h ^ c) * 0x100000001b3ull;
+  return h;
+}
+
 uint64_t derive_seed(uint64_t seed, uint64_t stream) {
   uint64_t state = seed ^ (stream * 0xD1B54A32D192ED03ull);
   splitmix64(state);

@@ -6,9 +6,13 @@
 
 #include <cmath>
 #include <cstdint>
+#include <string_view>
 #include <vector>
 
 namespace sgdrive {
+
+// FNV-1a: a stable hash of a name (std::hash is not specified across standard libraries).
+uint64_t hash_string(std::string_view text);
 
 // Mixes a seed and a stream index into a new, well-separated seed.
 uint64_t derive_seed(uint64_t seed, uint64_t stream);

@@ -29,6 +29,7 @@ enum class MapLayer : uint8_t {
   carpark_area,
   stop_line,
 };
+constexpr size_t kMapLayerCount = 9;
 const char* to_string(MapLayer layer);
 
 // Painted lines and kerbs (nuPlan `boundaries`); the camera draws them.
@@ -114,9 +115,15 @@ class Map {
   Map(const Map&) = delete;
   Map& operator=(const Map&) = delete;
 
-  // Call once after the layers are filled (generator or loader): builds id lookups, fills
-  // Lane::predecessors and Roadblock successors/predecessors from the connectors, and checks
-  // references (a dangling id throws Error naming the object).
+  // Call once after the layers are filled (generator or loader) and before any query: builds the
+  // id lookups, checks references (a duplicated id within a layer or a dangling id throws Error
+  // naming the map, the object and the id; kNoId means "none" where a reference is optional) and
+  // derives the reverse graph links from the forward ones, replacing whatever they held:
+  //   Lane::successors / predecessors       <- LaneConnector::exit_lane / entry_lane
+  //   Roadblock::lane_ids (by lane_index)   <- Lane::roadblock_id
+  //   Roadblock::successors / predecessors  <- RoadblockConnector::from_roadblock / to_roadblock
+  //   RoadblockConnector::lane_connector_ids <- LaneConnector::roadblock_connector_id
+  // Lists follow the order of the layer vectors.
   void finalize();
 
   const Lane* lane(MapId id) const;                        // nullptr when absent
@@ -128,21 +135,29 @@ class Map {
   size_t size(MapLayer layer) const;
 
   // Ids of the objects whose polygon intersects the axis-aligned square of half-size `radius`
-  // around p (nuPlan's "proximal" query, navsim.md §11.2). Sorted by id.
+  // around p (nuPlan's "proximal" query, navsim.md §11.2; touching counts). Sorted by id.
   std::vector<MapId> proximal(Vec2 p, double radius, MapLayer layer) const;
-  // Ids of the objects whose polygon contains p. Sorted by id.
+  // Ids of the objects whose polygon contains p in its interior (Shapely's contains: a point on
+  // the boundary is outside, navsim.md §4). Sorted by id.
+  // Both queries are thread-safe; each layer's spatial index (an STRtree over GEOS prepared
+  // polygons) is built on the first query of that layer, from the layers as they are then.
   std::vector<MapId> containing(Vec2 p, MapLayer layer) const;
 
   // Union of the bounds of every polygon.
   Bounds bounds() const;
 
  private:
-  struct Index;
-  const Index& index() const;
+  struct Index;       // one LayerIndex per MapLayer
+  struct LayerIndex;  // built on first use, under its own std::once_flag
+  const LayerIndex& layer_index(MapLayer layer) const;
   mutable std::once_flag index_once_;
   mutable std::shared_ptr<Index> index_;
-  std::unordered_map<MapId, size_t> lane_at_, connector_at_, roadblock_at_, rb_connector_at_,
-      boundary_at_;
+  template <typename T>
+  const T* find(const std::vector<T>& objects, MapLayer layer, MapId id) const;
+
+  // Index of each id in its layer's vector, per MapLayer (filled by finalize()).
+  std::vector<std::unordered_map<MapId, size_t>> at_;
+  std::unordered_map<MapId, size_t> boundary_at_;
 };
 
 }  // namespace sgdrive
