@@ -1,6 +1,17 @@
 // A dataset is one SQLite file: maps, logs, frames, sensor blobs, the scene index, the splits and
 // generation metadata. Writers build it under a temporary name and rename on commit(), so a killed
 // writer never leaves a half-written dataset; readers are safe to use from many threads.
+//
+// Tables (format 'sgdrive-dataset', version 1):
+//   meta(key, value)                      format, version, info (JSON)
+//   map(name, data)                       encode_map() blob (scene/serialize.h)
+//   log(id, name, map_name, vehicle_name, split, num_frames, first_frame_id)
+//   frame(id, log_id, idx, token, timestamp_us, data)   a log's frames have consecutive ids
+//   sensor(frame_id, name, kind, calibration, data)     kind 'camera': JPEG; 'lidar': float32 N x 4
+//   scene(token, log_name, split, first_frame)          the window's current frame has the token
+//   filtered(token, log_name, split, reason)
+//   agent_count(split, class, count)      annotated boxes over all frames of the split's logs
+//   sensor_stat(name, kind, frames, sizes, points)
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -32,6 +43,9 @@ struct FilteredScene {
 // A log serialised and its sensors encoded (JPEG / float32 blobs); built on worker threads.
 struct EncodedLog;
 
+// Not thread-safe except encode(): one thread puts, workers encode. Logs must be put before the
+// scenes that refer to them; every check (duplicate names and tokens, scene windows, the scene
+// token being the window's current frame token) fails before anything is written.
 class DatasetWriter {
  public:
   explicit DatasetWriter(const std::string& path);
@@ -52,6 +66,9 @@ class DatasetWriter {
   std::unique_ptr<Impl> impl_;
 };
 
+// Read-only, every method safe to call from many threads at once: each call borrows a connection
+// from a small pool (opened SQLITE_OPEN_READONLY | SQLITE_OPEN_NOMUTEX, one per concurrent caller,
+// kept for reuse), so readers never serialise on one connection.
 class Dataset {
  public:
   // Throws Error naming the file if it is missing, not an sgdrive dataset, truncated or damaged.
@@ -59,16 +76,18 @@ class Dataset {
   ~Dataset();
 
   const std::string& path() const;
-  std::vector<std::string> splits() const;
-  std::vector<std::string> scene_tokens(const std::string& split) const;  // in log / time order
+  std::vector<std::string> splits() const;  // sorted; splits of logs and of scenes
+  // Ordered by log name, then first frame; an unknown split is an Error listing the known ones.
+  std::vector<std::string> scene_tokens(const std::string& split) const;
   std::vector<SceneMetadata> scenes(const std::string& split) const;
+  // A requested camera or LiDAR missing from a requested frame is an Error.
   Scene scene(const std::string& token, const SensorRequest& sensors = SensorRequest::none()) const;
-  std::vector<std::string> log_names(const std::string& split) const;
+  std::vector<std::string> log_names(const std::string& split) const;  // sorted
   Log log(const std::string& name, bool with_sensors = false) const;
   std::shared_ptr<const Map> map(const std::string& name) const;  // cached
   std::vector<FilteredScene> filtered() const;
   nlohmann::json info() const;
-  // Per split: agent counts by class name.
+  // Per split: annotated boxes over all frames, by class name (every class, zeros included).
   std::map<std::string, std::map<std::string, int64_t>> agent_counts() const;
   // Per sensor name: (width, height) of cameras, mean points per frame for "lidar".
   std::map<std::string, std::string> sensor_summary() const;
