@@ -18,10 +18,6 @@ constexpr size_t kTagBytes = 4, kVersionBytes = 2, kCrcBytes = 4;
 // Blob versions: bump one when its layout changes, and keep reading the old one.
 constexpr uint16_t kMapVersion = 1, kFrameVersion = 1, kCalibrationVersion = 1;
 
-// Every record (lane, annotation, QA pair, ...) holds at least one 8-byte field or three string
-// lengths: the lower bound ByteReader::count() needs.
-constexpr size_t kMinRecordBytes = 8;
-
 }  // namespace
 
 uint32_t crc32(std::string_view data) {
@@ -144,276 +140,213 @@ void ByteReader::finish() const {
 }
 
 // ---- Map ----
+//
+// Each *_fields template lists a struct's fields once, in blob order; S is ByteWriter (with const
+// structs) or ByteReader, so encoding and decoding cannot drift apart.
 
 namespace {
 
 constexpr int kNumBoundaryTypes = 4, kNumTurnTypes = 4, kNumStopLineTypes = 5;
+constexpr int kNumCommands = 4, kNumLightStates = 4;
 
-void write_areas(ByteWriter& w, const std::vector<MapArea>& areas) {
-  w.count(areas.size());
-  for (const MapArea& a : areas) {
-    w.i64(a.id);
-    w.points(a.polygon);
-  }
+template <typename S, typename L>
+void lane_fields(S& s, L& l) {
+  s.field(l.id);
+  s.field(l.roadblock_id);
+  s.field(l.lane_index);
+  s.field(l.baseline);
+  s.field(l.polygon);
+  s.field(l.speed_limit_mps);
+  s.field(l.left_neighbor);
+  s.field(l.right_neighbor);
+  s.field(l.left_boundary);
+  s.field(l.right_boundary);
+  s.field(l.successors);
+  s.field(l.predecessors);
 }
 
-std::vector<MapArea> read_areas(ByteReader& r) {
-  std::vector<MapArea> out(r.count(kMinRecordBytes));
-  for (MapArea& a : out) {
-    a.id = r.i64();
-    a.polygon = r.points();
-  }
-  return out;
+template <typename S, typename C>
+void lane_connector_fields(S& s, C& c) {
+  s.field(c.id);
+  s.field(c.roadblock_connector_id);
+  s.field(c.exit_lane);
+  s.field(c.entry_lane);
+  s.field(c.baseline);
+  s.field(c.polygon);
+  s.field(c.speed_limit_mps);
+  s.enumeration(c.turn, kNumTurnTypes, "turn type");
+  s.field(c.has_traffic_light);
+  s.field(c.stop_line_ids);
+}
+
+template <typename S, typename B>
+void roadblock_fields(S& s, B& b) {
+  s.field(b.id);
+  s.field(b.polygon);
+  s.field(b.lane_ids);
+  s.field(b.successors);
+  s.field(b.predecessors);
+}
+
+template <typename S, typename C>
+void roadblock_connector_fields(S& s, C& c) {
+  s.field(c.id);
+  s.field(c.polygon);
+  s.field(c.lane_connector_ids);
+  s.field(c.from_roadblock);
+  s.field(c.to_roadblock);
+  s.field(c.intersection_id);
+}
+
+template <typename S, typename A>
+void area_fields(S& s, A& a) {
+  s.field(a.id);
+  s.field(a.polygon);
+}
+
+template <typename S, typename L>
+void stop_line_fields(S& s, L& l) {
+  s.field(l.id);
+  s.enumeration(l.type, kNumStopLineTypes, "stop line type");
+  s.field(l.polygon);
+}
+
+template <typename S, typename B>
+void boundary_fields(S& s, B& b) {
+  s.field(b.id);
+  s.enumeration(b.type, kNumBoundaryTypes, "boundary type");
+  s.field(b.line);
+}
+
+template <typename S, typename M>
+void map_fields(S& s, M& map) {
+  s.field(map.name);
+  s.records(map.lanes, [](S& s, auto& item) { lane_fields(s, item); });
+  s.records(map.lane_connectors, [](S& s, auto& item) { lane_connector_fields(s, item); });
+  s.records(map.roadblocks, [](S& s, auto& item) { roadblock_fields(s, item); });
+  s.records(map.roadblock_connectors,
+            [](S& s, auto& item) { roadblock_connector_fields(s, item); });
+  for (auto* areas : {&map.intersections, &map.crosswalks, &map.walkways, &map.carpark_areas})
+    s.records(*areas, [](S& s, auto& item) { area_fields(s, item); });
+  s.records(map.stop_lines, [](S& s, auto& item) { stop_line_fields(s, item); });
+  s.records(map.boundaries, [](S& s, auto& item) { boundary_fields(s, item); });
+}
+
+// ---- Frame ----
+
+template <typename S, typename A>
+void annotation_fields(S& s, A& a) {
+  s.enumeration(a.cls, kNumAgentClasses, "agent class");
+  s.field(a.box.x);
+  s.field(a.box.y);
+  s.field(a.box.z);
+  s.field(a.box.length);
+  s.field(a.box.width);
+  s.field(a.box.height);
+  s.field(a.box.heading);
+  s.field(a.velocity);
+  s.field(a.track_token);
+  s.field(a.instance_token);
+}
+
+template <typename S, typename T>
+void traffic_light_fields(S& s, T& t) {
+  s.field(t.lane_connector_id);
+  s.enumeration(t.state, kNumLightStates, "traffic light state");
+}
+
+template <typename S, typename Q>
+void qa_fields(S& s, Q& q) {
+  s.field(q.category);
+  s.field(q.question);
+  s.field(q.answer);
+}
+
+template <typename S, typename F>
+void frame_fields(S& s, F& f) {
+  s.field(f.token);
+  s.field(f.timestamp_us);
+  s.field(f.ego.pose.x);
+  s.field(f.ego.pose.y);
+  s.field(f.ego.pose.heading);
+  s.field(f.ego.velocity);
+  s.field(f.ego.acceleration);
+  s.enumeration(f.command, kNumCommands, "driving command");
+  s.records(f.annotations, [](S& s, auto& item) { annotation_fields(s, item); });
+  s.records(f.traffic_lights, [](S& s, auto& item) { traffic_light_fields(s, item); });
+  s.field(f.roadblock_ids);
+  s.records(f.qa, [](S& s, auto& item) { qa_fields(s, item); });
 }
 
 }  // namespace
 
 std::string encode_map(const Map& map) {
   ByteWriter w("SGMP", kMapVersion, "map " + map.name);
-  w.str(map.name);
-  w.count(map.lanes.size());
-  for (const Lane& l : map.lanes) {
-    w.i64(l.id);
-    w.i64(l.roadblock_id);
-    w.i32(l.lane_index);
-    w.points(l.baseline.points());
-    w.points(l.polygon);
-    w.f64(l.speed_limit_mps);
-    w.i64(l.left_neighbor);
-    w.i64(l.right_neighbor);
-    w.i64(l.left_boundary);
-    w.i64(l.right_boundary);
-    w.ids(l.successors);
-    w.ids(l.predecessors);
-  }
-  w.count(map.lane_connectors.size());
-  for (const LaneConnector& c : map.lane_connectors) {
-    w.i64(c.id);
-    w.i64(c.roadblock_connector_id);
-    w.i64(c.exit_lane);
-    w.i64(c.entry_lane);
-    w.points(c.baseline.points());
-    w.points(c.polygon);
-    w.f64(c.speed_limit_mps);
-    w.u8(static_cast<uint8_t>(c.turn));
-    w.u8(c.has_traffic_light);
-    w.ids(c.stop_line_ids);
-  }
-  w.count(map.roadblocks.size());
-  for (const Roadblock& b : map.roadblocks) {
-    w.i64(b.id);
-    w.points(b.polygon);
-    w.ids(b.lane_ids);
-    w.ids(b.successors);
-    w.ids(b.predecessors);
-  }
-  w.count(map.roadblock_connectors.size());
-  for (const RoadblockConnector& c : map.roadblock_connectors) {
-    w.i64(c.id);
-    w.points(c.polygon);
-    w.ids(c.lane_connector_ids);
-    w.i64(c.from_roadblock);
-    w.i64(c.to_roadblock);
-    w.i64(c.intersection_id);
-  }
-  write_areas(w, map.intersections);
-  write_areas(w, map.crosswalks);
-  write_areas(w, map.walkways);
-  write_areas(w, map.carpark_areas);
-  w.count(map.stop_lines.size());
-  for (const StopLine& s : map.stop_lines) {
-    w.i64(s.id);
-    w.u8(static_cast<uint8_t>(s.type));
-    w.points(s.polygon);
-  }
-  w.count(map.boundaries.size());
-  for (const Boundary& b : map.boundaries) {
-    w.i64(b.id);
-    w.u8(static_cast<uint8_t>(b.type));
-    w.points(b.line.points());
-  }
+  map_fields(w, map);
   return w.finish();
 }
 
 void decode_map(std::string_view blob, const std::string& what, Map& map) {
   ByteReader r(blob, "SGMP", kMapVersion, what);
-  map.name = r.str();
-  map.lanes.resize(r.count(kMinRecordBytes));
-  for (Lane& l : map.lanes) {
-    l.id = r.i64();
-    l.roadblock_id = r.i64();
-    l.lane_index = r.i32();
-    l.baseline = Polyline(r.points());
-    l.polygon = r.points();
-    l.speed_limit_mps = r.f64();
-    l.left_neighbor = r.i64();
-    l.right_neighbor = r.i64();
-    l.left_boundary = r.i64();
-    l.right_boundary = r.i64();
-    l.successors = r.ids();
-    l.predecessors = r.ids();
-  }
-  map.lane_connectors.resize(r.count(kMinRecordBytes));
-  for (LaneConnector& c : map.lane_connectors) {
-    c.id = r.i64();
-    c.roadblock_connector_id = r.i64();
-    c.exit_lane = r.i64();
-    c.entry_lane = r.i64();
-    c.baseline = Polyline(r.points());
-    c.polygon = r.points();
-    c.speed_limit_mps = r.f64();
-    c.turn = r.enumeration<TurnType>(kNumTurnTypes, "turn type");
-    c.has_traffic_light = r.enumeration<uint8_t>(2, "traffic light flag");
-    c.stop_line_ids = r.ids();
-  }
-  map.roadblocks.resize(r.count(kMinRecordBytes));
-  for (Roadblock& b : map.roadblocks) {
-    b.id = r.i64();
-    b.polygon = r.points();
-    b.lane_ids = r.ids();
-    b.successors = r.ids();
-    b.predecessors = r.ids();
-  }
-  map.roadblock_connectors.resize(r.count(kMinRecordBytes));
-  for (RoadblockConnector& c : map.roadblock_connectors) {
-    c.id = r.i64();
-    c.polygon = r.points();
-    c.lane_connector_ids = r.ids();
-    c.from_roadblock = r.i64();
-    c.to_roadblock = r.i64();
-    c.intersection_id = r.i64();
-  }
-  map.intersections = read_areas(r);
-  map.crosswalks = read_areas(r);
-  map.walkways = read_areas(r);
-  map.carpark_areas = read_areas(r);
-  map.stop_lines.resize(r.count(kMinRecordBytes));
-  for (StopLine& s : map.stop_lines) {
-    s.id = r.i64();
-    s.type = r.enumeration<StopLineType>(kNumStopLineTypes, "stop line type");
-    s.polygon = r.points();
-  }
-  map.boundaries.resize(r.count(kMinRecordBytes));
-  for (Boundary& b : map.boundaries) {
-    b.id = r.i64();
-    b.type = r.enumeration<BoundaryType>(kNumBoundaryTypes, "boundary type");
-    b.line = Polyline(r.points());
-  }
+  map_fields(r, map);
   r.finish();
 }
 
-// ---- Frame ----
-
 std::string encode_frame(const Frame& frame, const std::string& what) {
   ByteWriter w("SGFR", kFrameVersion, what);
-  w.str(frame.token);
-  w.i64(frame.timestamp_us);
-  w.f64(frame.ego.pose.x);
-  w.f64(frame.ego.pose.y);
-  w.f64(frame.ego.pose.heading);
-  w.vec2(frame.ego.velocity);
-  w.vec2(frame.ego.acceleration);
-  w.u8(static_cast<uint8_t>(frame.command));
-  w.count(frame.annotations.size());
-  for (const Annotation& a : frame.annotations) {
-    w.u8(static_cast<uint8_t>(a.cls));
-    const Box3& b = a.box;
-    for (double v : {b.x, b.y, b.z, b.length, b.width, b.height, b.heading}) w.f64(v);
-    w.vec2(a.velocity);
-    w.str(a.track_token);
-    w.str(a.instance_token);
-  }
-  w.count(frame.traffic_lights.size());
-  for (const TrafficLightStatus& t : frame.traffic_lights) {
-    w.i64(t.lane_connector_id);
-    w.u8(static_cast<uint8_t>(t.state));
-  }
-  w.ids(frame.roadblock_ids);
-  w.count(frame.qa.size());
-  for (const QAPair& q : frame.qa) {
-    w.str(q.category);
-    w.str(q.question);
-    w.str(q.answer);
-  }
+  frame_fields(w, frame);
   return w.finish();
 }
 
 Frame decode_frame(std::string_view blob, const std::string& what) {
-  constexpr int kNumCommands = 4, kNumLightStates = 4;
   ByteReader r(blob, "SGFR", kFrameVersion, what);
   Frame f;
-  f.token = r.str();
-  f.timestamp_us = r.i64();
-  f.ego.pose.x = r.f64();
-  f.ego.pose.y = r.f64();
-  f.ego.pose.heading = r.f64();
-  f.ego.velocity = r.vec2();
-  f.ego.acceleration = r.vec2();
-  f.command = r.enumeration<DrivingCommand>(kNumCommands, "driving command");
-  f.annotations.resize(r.count(kMinRecordBytes));
-  for (Annotation& a : f.annotations) {
-    a.cls = r.enumeration<AgentClass>(kNumAgentClasses, "agent class");
-    Box3& b = a.box;
-    for (double* v : {&b.x, &b.y, &b.z, &b.length, &b.width, &b.height, &b.heading}) *v = r.f64();
-    a.velocity = r.vec2();
-    a.track_token = r.str();
-    a.instance_token = r.str();
-  }
-  f.traffic_lights.resize(r.count(kMinRecordBytes));
-  for (TrafficLightStatus& t : f.traffic_lights) {
-    t.lane_connector_id = r.i64();
-    t.state = r.enumeration<TrafficLightState>(kNumLightStates, "traffic light state");
-  }
-  f.roadblock_ids = r.ids();
-  f.qa.resize(r.count(kMinRecordBytes));
-  for (QAPair& q : f.qa) {
-    q.category = r.str();
-    q.question = r.str();
-    q.answer = r.str();
-  }
+  frame_fields(r, f);
   r.finish();
   return f;
 }
 
 // ---- Calibrations ----
 
+namespace {
+
+template <typename S, typename C>
+void calibration_fields(S& s, C& c) {
+  s.field(c.width);
+  s.field(c.height);
+  s.field(c.intrinsics);
+  s.field(c.sensor2ego_rotation);
+  s.field(c.sensor2ego_translation);
+  s.field(c.distortion);
+}
+
+}  // namespace
+
 std::string encode_calibration(const CameraCalibration& c, const std::string& what) {
   ByteWriter w("SGCC", kCalibrationVersion, what);
-  w.i32(c.width);
-  w.i32(c.height);
-  w.f64s(c.intrinsics);
-  w.f64s(c.sensor2ego_rotation);
-  w.f64s(c.sensor2ego_translation);
-  w.count(c.distortion.size());
-  for (double d : c.distortion) w.f64(d);
+  calibration_fields(w, c);
   return w.finish();
 }
 
 CameraCalibration decode_calibration(std::string_view blob, const std::string& what) {
   ByteReader r(blob, "SGCC", kCalibrationVersion, what);
   CameraCalibration c;
-  c.width = r.i32();
-  c.height = r.i32();
-  r.f64s(c.intrinsics);
-  r.f64s(c.sensor2ego_rotation);
-  r.f64s(c.sensor2ego_translation);
-  c.distortion.resize(r.count(sizeof(double)));
-  for (double& d : c.distortion) d = r.f64();
+  calibration_fields(r, c);
   r.finish();
   return c;
 }
 
 std::string encode_lidar_calibration(const LidarPointCloud& lidar, const std::string& what) {
   ByteWriter w("SGLC", kCalibrationVersion, what);
-  w.f64s(lidar.lidar2ego_rotation);
-  w.f64s(lidar.lidar2ego_translation);
+  w.field(lidar.lidar2ego_rotation);
+  w.field(lidar.lidar2ego_translation);
   return w.finish();
 }
 
 void decode_lidar_calibration(std::string_view blob, const std::string& what, LidarPointCloud& lidar) {
   ByteReader r(blob, "SGLC", kCalibrationVersion, what);
-  r.f64s(lidar.lidar2ego_rotation);
-  r.f64s(lidar.lidar2ego_translation);
+  r.field(lidar.lidar2ego_rotation);
+  r.field(lidar.lidar2ego_translation);
   r.finish();
 }
 

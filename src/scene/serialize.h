@@ -16,6 +16,7 @@
 
 #include "common/error.h"
 #include "scene/frame.h"
+#include "geometry/polyline.h"
 #include "scene/map.h"
 
 namespace sgdrive {
@@ -41,12 +42,41 @@ class ByteWriter {
     for (double v : values) f64(v);
   }
 
+  // Uniform names for the *_fields templates in serialize.cpp, which list a struct's fields once
+  // for both directions: field() writes here and reads in ByteReader.
+  void field(int64_t v) { i64(v); }
+  void field(int32_t v) { i32(v); }
+  void field(double v) { f64(v); }
+  void field(bool v) { u8(v); }
+  void field(const std::string& s) { str(s); }
+  void field(Vec2 p) { vec2(p); }
+  void field(const std::vector<Vec2>& p) { points(p); }
+  void field(const Polyline& line) { points(line.points()); }
+  void field(const std::vector<MapId>& v) { ids(v); }
+  void field(const std::vector<double>& values) {
+    count(values.size());
+    for (double v : values) f64(v);
+  }
+  template <size_t N>
+  void field(const std::array<double, N>& values) { f64s(values); }
+  template <typename E>
+  void enumeration(E value, int /*num_values*/, const char* /*name*/) { u8(static_cast<uint8_t>(value)); }
+  template <typename T, typename Fields>
+  void records(const std::vector<T>& items, Fields fields) {
+    count(items.size());
+    for (const T& item : items) fields(*this, item);
+  }
+
   std::string finish();  // appends the checksum; the writer is spent afterwards
 
  private:
   void raw(const void* data, size_t size);
   std::string out_, what_;
 };
+
+// Every record (lane, annotation, QA pair, ...) holds at least one 8-byte field or three string
+// lengths: the lower bound ByteReader::count() needs.
+constexpr size_t kMinRecordBytes = 8;
 
 // Reads one envelope; the constructor checks size, tag, checksum and version.
 class ByteReader {
@@ -75,6 +105,30 @@ class ByteReader {
     uint8_t v = u8();
     if (v >= num_values) damaged(fmt::format("{} value {} out of range", name, v));
     return static_cast<E>(v);
+  }
+
+  // The reading side of ByteWriter's field() family.
+  void field(int64_t& v) { v = i64(); }
+  void field(int32_t& v) { v = i32(); }
+  void field(double& v) { v = f64(); }
+  void field(bool& v) { v = enumeration<uint8_t>(2, "flag"); }
+  void field(std::string& s) { s = str(); }
+  void field(Vec2& p) { p = vec2(); }
+  void field(std::vector<Vec2>& p) { p = points(); }
+  void field(Polyline& line) { line = Polyline(points()); }
+  void field(std::vector<MapId>& v) { v = ids(); }
+  void field(std::vector<double>& values) {
+    values.resize(count(sizeof(double)));
+    for (double& v : values) v = f64();
+  }
+  template <size_t N>
+  void field(std::array<double, N>& values) { f64s(values); }
+  template <typename E>
+  void enumeration(E& value, int num_values, const char* name) { value = enumeration<E>(num_values, name); }
+  template <typename T, typename Fields>
+  void records(std::vector<T>& items, Fields fields) {
+    items.resize(count(kMinRecordBytes));
+    for (T& item : items) fields(*this, item);
   }
 
   void finish() const;  // every payload byte must have been read
