@@ -83,3 +83,10 @@ if(SGDRIVE_TESTS)
     add_test(NAME cli_${tn} COMMAND bash ${t} $<TARGET_FILE:sgdrive> ${CMAKE_SOURCE_DIR})
   endforeach()
 endif()
+
+# Benchmarks (Google Benchmark): `cmake --build build --target bench_world && build/bench_world`.
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  add_executable(bench_world EXCLUDE_FROM_ALL ${CMAKE_SOURCE_DIR}/bench/world_bench.cpp)
+  target_link_libraries(bench_world PRIVATE sgdrive_world benchmark::benchmark)
+endif()

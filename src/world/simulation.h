@@ -3,18 +3,33 @@
 // recorded at 2 Hz as WorldSnapshots.
 #pragma once
 
+#include <functional>
 #include <vector>
 
 #include "common/config.h"
 #include "common/rng.h"
 #include "scene/map.h"
+#include "world/expert.h"
 #include "world/snapshot.h"
+#include "world/traffic_lights.h"
+#include "world/traffic_pedestrians.h"
+#include "world/traffic_static.h"
+#include "world/traffic_vehicles.h"
 
 namespace sgdrive {
 
 struct SimulationConfig {
   double duration_s = 60;  // recorded span; frames = duration_s * record_hz
-  // Further fields (traffic density, expert style ranges, ...) are added by the simulation.
+  double warmup_s = 8;     // simulated before the first frame, so traffic is under way
+  // Densities (world.md §2).
+  double vehicles_per_km = 7;      // moving NPC vehicles per km of lane
+  double cyclists_per_km = 1.0;    // per km of rightmost lane
+  double pedestrians_per_km = 25;  // per km of walkway
+  NpcConfig npc;                   // "npc": speed factors, lane-change rate, cyclist speeds
+  StaticPlacement statics;         // "static": parked vehicles, car-park fill, objects
+  PedestrianConfig pedestrians;    // "pedestrians": crossing probability, jaywalking rate
+  TrafficLightConfig lights;       // "lights": phase timing
+  ExpertConfig expert;             // "expert": ranges of the per-log driving style
 };
 
 void read_config(ConfigReader& reader, SimulationConfig& config);
@@ -25,5 +40,11 @@ struct SimulatedLog {
 
 // Deterministic in (map, config, rng seed).
 SimulatedLog simulate_log(const Map& map, const SimulationConfig& config, Rng rng);
+
+// The same, calling `observer` with the world at every 10 Hz step from the first recorded frame
+// on (timestamps on the frames' clock; route ids filled, driving command left unknown). For
+// checks that need more than the recorded frames, e.g. collision tests between frames.
+using StepObserver = std::function<void(const WorldSnapshot&)>;
+SimulatedLog simulate_log(const Map& map, const SimulationConfig& config, Rng rng, const StepObserver& observer);
 
 }  // namespace sgdrive

@@ -53,7 +53,9 @@ void expect_same_frames(const Log& a, const Log& b) {
     for (size_t k = 0; k < fa.sensors.cameras.size(); ++k)
       EXPECT_EQ(fa.sensors.cameras[k].image.pixels, fb.sensors.cameras[k].image.pixels);
     ASSERT_EQ(fa.sensors.lidar.has_value(), fb.sensors.lidar.has_value());
-    if (fa.sensors.lidar) EXPECT_EQ(fa.sensors.lidar->points, fb.sensors.lidar->points);
+    if (fa.sensors.lidar) {
+      EXPECT_EQ(fa.sensors.lidar->points, fb.sensors.lidar->points);
+    }
   }
 }
 
