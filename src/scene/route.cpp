@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <limits>
 #include <map>
+#include <optional>
+#include <tuple>
 
 #include "geometry/polygon.h"
 #include "scene/ego_vehicle.h"

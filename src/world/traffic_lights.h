@@ -27,7 +27,6 @@ class TrafficLights {
  public:
   TrafficLights(const Map& map, const TrafficLightConfig& config, Rng rng);
 
-  bool signalised(MapId connector) const { return phase_of_.count(connector) > 0; }
   // unknown for connectors without a light.
   TrafficLightState state(MapId connector, double t) const;
   // Seconds until the connector next turns green (0 when green now).

@@ -106,8 +106,6 @@ class LateralProfile {
   void plan(std::vector<LateralKnot> knots);  // knots sorted by s, at least one
   void shift(double ds);                 // after LanePath::trim_before
   bool settled(double s) const { return s >= knots_.back().s; }
-  double final_offset() const { return knots_.back().offset; }
-  const std::vector<LateralKnot>& knots() const { return knots_; }
 
  private:
   std::vector<LateralKnot> knots_;
