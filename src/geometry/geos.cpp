@@ -339,22 +339,6 @@ std::vector<PolygonRings> Geometry::rings() const {
 
 PreparedGeometry::PreparedGeometry(Geometry geometry) : geometry_(std::move(geometry)) {
   prepared_ = check(GEOSPrepare_r(ctx(), non_null(geometry_)), "prepare");
-  warm_up();
-}
-
-// A point inside the envelope builds the point-in-area locator and its interval index; a line that
-// starts outside the envelope and crosses it builds the segment intersection finder and its STR
-// tree (after the point test of its first vertex fails); a point intersects covers the puntal
-// path of prepared lines. (Axis-aligned rectangles take GEOS's index-free rectangle path.)
-void PreparedGeometry::warm_up() const {
-  if (geometry_.is_empty()) return;
-  Bounds b = geometry_.bounds();
-  Vec2 mid{(b.min_x + b.max_x) / 2, (b.min_y + b.max_y) / 2};
-  double pad = 1.0 + (b.max_x - b.min_x) + (b.max_y - b.min_y);
-  Geometry probe = Geometry::linestring({{b.min_x - pad, b.min_y - pad}, mid, {b.max_x + pad, b.max_y + pad}});
-  contains_point(mid);
-  intersects(Geometry::point(mid));
-  intersects(probe);
 }
 
 void PreparedGeometry::destroy() {
@@ -365,7 +349,7 @@ void PreparedGeometry::destroy() {
 PreparedGeometry::~PreparedGeometry() { destroy(); }
 
 PreparedGeometry::PreparedGeometry(PreparedGeometry&& other) noexcept
-    : geometry_(std::move(other.geometry_)), prepared_(other.prepared_) {
+    : geometry_(std::move(other.geometry_)), prepared_(other.prepared_), mutex_(std::move(other.mutex_)) {
   other.prepared_ = nullptr;
 }
 
@@ -374,22 +358,27 @@ PreparedGeometry& PreparedGeometry::operator=(PreparedGeometry&& other) noexcept
     destroy();  // before the geometry it refers to
     geometry_ = std::move(other.geometry_);
     prepared_ = other.prepared_;
+    mutex_ = std::move(other.mutex_);
     other.prepared_ = nullptr;
   }
   return *this;
 }
 
-bool PreparedGeometry::intersects(const Geometry& o) const {
+template <typename Predicate>
+bool PreparedGeometry::locked(const char* what, Predicate predicate) const {
   require(prepared_ != nullptr, "GEOS: use of a moved-from prepared geometry");
-  return check_predicate(GEOSPreparedIntersects_r(ctx(), prepared_, non_null(o)), "prepared intersects");
+  std::lock_guard<std::mutex> lock(*mutex_);
+  return check_predicate(predicate(), what);
+}
+
+bool PreparedGeometry::intersects(const Geometry& o) const {
+  return locked("prepared intersects", [&] { return GEOSPreparedIntersects_r(ctx(), prepared_, non_null(o)); });
 }
 bool PreparedGeometry::contains(const Geometry& o) const {
-  require(prepared_ != nullptr, "GEOS: use of a moved-from prepared geometry");
-  return check_predicate(GEOSPreparedContains_r(ctx(), prepared_, non_null(o)), "prepared contains");
+  return locked("prepared contains", [&] { return GEOSPreparedContains_r(ctx(), prepared_, non_null(o)); });
 }
 bool PreparedGeometry::covers(const Geometry& o) const {
-  require(prepared_ != nullptr, "GEOS: use of a moved-from prepared geometry");
-  return check_predicate(GEOSPreparedCovers_r(ctx(), prepared_, non_null(o)), "prepared covers");
+  return locked("prepared covers", [&] { return GEOSPreparedCovers_r(ctx(), prepared_, non_null(o)); });
 }
 bool PreparedGeometry::contains_point(Vec2 p) const { return contains(Geometry::point(p)); }
 

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -93,9 +94,11 @@ class Geometry {
 };
 
 // A geometry with GEOS's indexes for fast repeated predicates against it (GEOSPrepare). GEOS
-// builds those indexes lazily on the first predicate, which is a data race when that first call
-// happens on several threads; the constructor therefore runs one predicate of each kind, so that
-// afterwards every predicate only reads and a shared const PreparedGeometry is thread-safe.
+// builds those indexes lazily, and its prepared predicates also keep per-call scratch state inside
+// the prepared geometry (the segment-set intersector's monotone chains), so two concurrent
+// predicates on one prepared geometry corrupt each other. Each predicate therefore holds this
+// object's mutex: a shared const PreparedGeometry is thread-safe, and queries of different
+// objects still run in parallel.
 class PreparedGeometry {
  public:
   explicit PreparedGeometry(Geometry geometry);
@@ -112,11 +115,13 @@ class PreparedGeometry {
   bool contains_point(Vec2 p) const;  // strict interior, as Geometry::contains_point
 
  private:
-  void warm_up() const;
+  template <typename Predicate>
+  bool locked(const char* what, Predicate predicate) const;
   void destroy();
 
   Geometry geometry_;
   const GEOSPrepGeom_t* prepared_ = nullptr;
+  std::unique_ptr<std::mutex> mutex_ = std::make_unique<std::mutex>();
 };
 
 // GEOS's packed R-tree over item envelopes. Insert everything, then query. The tree is built once,

@@ -312,5 +312,41 @@ TEST(STRtree, ConcurrentQueriesMatchSerial) {
   EXPECT_DOUBLE_EQ(made_first.distance(made_second), 0.0);
 }
 
+// GEOS's prepared predicates keep per-call scratch state inside the prepared geometry (the
+// segment-set intersector's chains): shared prepared shapes queried from two threads at once with
+// polygons crossing their boundary crashed generation before PreparedGeometry serialised them.
+TEST(PreparedGeometry, ConcurrentIntersectsWithCrossingPolygonsMatchSerial) {
+  std::vector<PreparedGeometry> shapes;
+  for (int k = 0; k < 4; ++k) {
+    Ring ring;
+    for (int i = 0; i < 64; ++i) {
+      double a = 2 * M_PI * i / 64, r = 10 + 2 * std::sin(5 * a);
+      ring.push_back({30.0 * k + r * std::cos(a), r * std::sin(a)});
+    }
+    shapes.emplace_back(Geometry::polygon(ring));
+  }
+  auto probe = [](Rng& rng) {
+    return Geometry::from_box({SE2(rng.uniform(-15, 105), rng.uniform(-15, 15), rng.uniform(-M_PI, M_PI)), 5, 2});
+  };
+  auto run = [&](uint64_t seed, int n) {
+    Rng rng(seed);
+    std::vector<bool> hits;
+    for (int i = 0; i < n; ++i) {
+      Geometry box = probe(rng);
+      for (const auto& shape : shapes) hits.push_back(shape.intersects(box));
+    }
+    return hits;
+  };
+  const int n = 20000;
+  std::vector<bool> serial_a = run(1, n), serial_b = run(2, n), threaded_a, threaded_b;
+  std::thread t([&] { threaded_a = run(1, n); });
+  threaded_b = run(2, n);
+  t.join();
+  EXPECT_EQ(threaded_a, serial_a);
+  EXPECT_EQ(threaded_b, serial_b);
+  EXPECT_GT(std::count(serial_a.begin(), serial_a.end(), true), 1000);
+  EXPECT_GT(std::count(serial_a.begin(), serial_a.end(), false), 1000);
+}
+
 }  // namespace
 }  // namespace sgdrive
