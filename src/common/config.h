@@ -4,7 +4,7 @@
 //   ConfigReader r = ConfigReader::from_file("configs/world/tiny.json");
 //   r.get("seed", cfg.seed);                       // optional: keeps the default when absent
 //   r.get("lanes_max", cfg.lanes_max, 1, 3);       // optional, range-checked (inclusive)
-//   ConfigReader town = r.child("town");  ...  town.finish();
+//   r.section("town", cfg.town);                  // nested struct, via read_config(ConfigReader&, T&)
 //   r.finish();                                    // throws on unknown keys
 #pragma once
 
@@ -54,6 +54,14 @@ class ConfigReader {
 
   // A nested object; absent keys give an empty object, so its fields keep their defaults.
   ConfigReader child(const std::string& key);
+
+  // A nested object read into a config struct by that struct's read_config(ConfigReader&, T&)
+  // overload (found by argument-dependent lookup), which also rejects its unknown keys.
+  template <typename T>
+  void section(const std::string& key, T& config) {
+    ConfigReader sub = child(key);
+    read_config(sub, config);
+  }
 
   // Throws naming the first key that no get/child call asked for.
   void finish() const;

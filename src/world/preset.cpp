@@ -25,14 +25,10 @@ WorldPreset parse_world_preset(const nlohmann::json& json, const std::string& wh
   }
   splits.finish();
   require(!p.splits.empty(), "{}: 'splits' must define train and/or test", where);
-  ConfigReader town = r.child("town");
-  read_config(town, p.town);
-  ConfigReader simulation = r.child("simulation");
-  read_config(simulation, p.simulation);
-  ConfigReader sensors = r.child("sensors");
-  read_config(sensors, p.sensors);
-  ConfigReader filter = r.child("filter");
-  read_config(filter, p.filter);
+  r.section("town", p.town);
+  r.section("simulation", p.simulation);
+  r.section("sensors", p.sensors);
+  r.section("filter", p.filter);
   r.finish();
   return p;
 }

@@ -17,16 +17,11 @@ void read_config(ConfigReader& r, SimulationConfig& c) {
   r.get("vehicles_per_km", c.vehicles_per_km, 0.0, 80.0);
   r.get("cyclists_per_km", c.cyclists_per_km, 0.0, 30.0);
   r.get("pedestrians_per_km", c.pedestrians_per_km, 0.0, 300.0);
-  ConfigReader npc = r.child("npc");
-  read_config(npc, c.npc);
-  ConfigReader statics = r.child("static");
-  read_config(statics, c.statics);
-  ConfigReader pedestrians = r.child("pedestrians");
-  read_config(pedestrians, c.pedestrians);
-  ConfigReader lights = r.child("lights");
-  read_config(lights, c.lights);
-  ConfigReader expert = r.child("expert");
-  read_config(expert, c.expert);
+  r.section("npc", c.npc);
+  r.section("static", c.statics);
+  r.section("pedestrians", c.pedestrians);
+  r.section("lights", c.lights);
+  r.section("expert", c.expert);
   r.finish();
 }
 
