@@ -76,7 +76,7 @@ if(SGDRIVE_TESTS)
   sgdrive_tests(geometry sgdrive_geometry)
   sgdrive_tests(scene sgdrive_scene)
   sgdrive_tests(world sgdrive_world)
-  sgdrive_tests(metrics sgdrive_metrics)
+  sgdrive_tests(metrics sgdrive_metrics sgdrive_world)
   sgdrive_tests(report sgdrive_report)
   # The command line, end to end (bad input gives one clear error, generate → info → viz).
   file(GLOB cli_tests CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/cli/*.sh)

@@ -1,0 +1,50 @@
+#include "metrics/drivable_area.h"
+
+#include <algorithm>
+
+namespace sgdrive {
+
+DrivableAreaMap::DrivableAreaMap(const Map& map, Vec2 center, double radius) {
+  for (MapId id : map.proximal(center, radius, MapLayer::roadblock)) {
+    add(id, DrivableLayer::roadblock, map.roadblock(id)->polygon);
+    for (MapId lane : map.roadblock(id)->lane_ids) add(lane, DrivableLayer::lane, map.lane(lane)->polygon);
+  }
+  for (MapId id : map.proximal(center, radius, MapLayer::roadblock_connector))
+    for (MapId connector : map.roadblock_connector(id)->lane_connector_ids)
+      add(connector, DrivableLayer::lane_connector, map.lane_connector(connector)->polygon);
+  for (MapId id : map.proximal(center, radius, MapLayer::intersection))
+    add(id, DrivableLayer::intersection, map.polygon(MapLayer::intersection, id));
+  for (MapId id : map.proximal(center, radius, MapLayer::carpark_area))
+    add(id, DrivableLayer::carpark_area, map.polygon(MapLayer::carpark_area, id));
+}
+
+void DrivableAreaMap::add(MapId id, DrivableLayer layer, const Ring& ring) {
+  Geometry geometry = Geometry::polygon(ring);
+  index_.insert(geometry.bounds(), polygons_.size());
+  polygons_.push_back({id, layer, PreparedGeometry(std::move(geometry))});
+}
+
+std::vector<size_t> DrivableAreaMap::containing(Vec2 p) const {
+  std::vector<size_t> hits;
+  if (polygons_.empty()) return hits;
+  Bounds at;
+  at.extend(p);
+  for (size_t i : index_.query(at))
+    if (polygons_[i].geometry.contains_point(p)) hits.push_back(i);
+  return hits;
+}
+
+bool DrivableAreaMap::in_layer(Vec2 p, DrivableLayer layer) const {
+  std::vector<size_t> hits = containing(p);
+  return std::any_of(hits.begin(), hits.end(), [&](size_t i) { return polygons_[i].layer == layer; });
+}
+
+bool RouteLaneIds::contains(MapId id, bool is_connector) const {
+  return std::find(lanes.begin(), lanes.end(), LaneGraphNode{id, is_connector}) != lanes.end();
+}
+
+RouteLaneIds route_lane_ids(const Map& map, const std::vector<MapId>& roadblock_ids) {
+  return {route_lanes(map, route_blocks(map, roadblock_ids))};
+}
+
+}  // namespace sgdrive

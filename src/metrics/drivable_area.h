@@ -1,0 +1,54 @@
+// The drivable-area map of the metric cache (navsim.md §8 last paragraph) and the point queries
+// the scorer's geometry needs (navsim.md §4: MULTIPLE_LANES, NON_DRIVABLE, ONCOMING).
+#pragma once
+
+#include <vector>
+
+#include "geometry/geos.h"
+#include "scene/map.h"
+#include "scene/route.h"
+
+namespace sgdrive {
+
+// The five layers of NAVSIM's drivable-area map (navsim.md §4).
+enum class DrivableLayer { roadblock, lane, lane_connector, intersection, carpark_area };
+
+class DrivableAreaMap {
+ public:
+  struct Polygon {
+    MapId id = kNoId;  // the map object's id: the polygon's token
+    DrivableLayer layer = DrivableLayer::roadblock;
+    PreparedGeometry geometry;
+  };
+
+  DrivableAreaMap() = default;
+  // The map objects whose polygon intersects the axis-aligned square of half-size `radius` around
+  // `center` (touching counts): roadblocks, all lanes of those roadblocks, the lane connectors of
+  // intersecting roadblock connectors (whose own polygons are left out), intersections and car
+  // parks. NAVSIM centres the 100 m square on the ego box centre.
+  DrivableAreaMap(const Map& map, Vec2 center, double radius = 100);
+
+  const std::vector<Polygon>& polygons() const { return polygons_; }
+  // Polygons containing p in their strict interior (a point on an edge is outside), ascending.
+  std::vector<size_t> containing(Vec2 p) const;
+  // Whether some polygon of `layer` contains p strictly.
+  bool in_layer(Vec2 p, DrivableLayer layer) const;
+
+ private:
+  void add(MapId id, DrivableLayer layer, const Ring& ring);
+  std::vector<Polygon> polygons_;
+  STRtree index_;
+};
+
+inline bool is_lane_layer(DrivableLayer layer) {
+  return layer == DrivableLayer::lane || layer == DrivableLayer::lane_connector;
+}
+
+// The route's lanes and lane connectors as a map-layer-aware lookup (ONCOMING, navsim.md §4).
+struct RouteLaneIds {
+  std::vector<LaneGraphNode> lanes;  // route order
+  bool contains(MapId id, bool is_connector) const;
+};
+RouteLaneIds route_lane_ids(const Map& map, const std::vector<MapId>& roadblock_ids);
+
+}  // namespace sgdrive

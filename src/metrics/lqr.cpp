@@ -1,0 +1,207 @@
+#include "metrics/lqr.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "common/error.h"
+#include "scene/ego_vehicle.h"
+
+namespace sgdrive {
+namespace {
+
+// navsim.md §3.4 parameters.
+constexpr double kDt = 0.1;
+constexpr int kHorizon = 10;
+constexpr double kQLongitudinal = 10, kRLongitudinal = 1;
+constexpr std::array<double, 3> kQLateral = {1, 10, 0};
+constexpr double kRLateral = 1;
+constexpr double kJerkPenalty = 1e-4;
+constexpr double kCurvatureRatePenalty = 1e-2;
+constexpr double kInitialCurvaturePenalty = 1e-10;
+constexpr double kStoppingVelocity = 0.2;
+constexpr double kStoppingGain = 0.5;
+
+constexpr int kN = LqrTracker::kNumSteps;
+using Matrix = std::array<std::array<double, kN>, kN>;
+using Vector = std::array<double, kN>;
+
+// Solves M z = b for the symmetric positive definite normal matrices of the two fits (Cholesky).
+// NAVSIM applies pinv(M); both M are non-singular — the speed fit's A has full column rank (row
+// pair k is the first to involve a_{k-1}) and the curvature fit adds a diagonal penalty — so
+// pinv(M) = M⁻¹ and the solve agrees with it to float noise.
+Vector solve_spd(Matrix m, Vector b) {
+  for (int j = 0; j < kN; ++j) {
+    for (int k = 0; k < j; ++k) m[j][j] -= m[j][k] * m[j][k];
+    require(m[j][j] > 0, "LQR profile fit: reference trajectory gives a singular system");
+    m[j][j] = std::sqrt(m[j][j]);
+    for (int i = j + 1; i < kN; ++i) {
+      for (int k = 0; k < j; ++k) m[i][j] -= m[i][k] * m[j][k];
+      m[i][j] /= m[j][j];
+    }
+  }
+  for (int i = 0; i < kN; ++i) {  // L y = b
+    for (int k = 0; k < i; ++k) b[i] -= m[i][k] * b[k];
+    b[i] /= m[i][i];
+  }
+  for (int i = kN - 1; i >= 0; --i) {  // Lᵀ z = y
+    for (int k = i + 1; k < kN; ++k) b[i] -= m[k][i] * b[k];
+    b[i] /= m[i][i];
+  }
+  return b;
+}
+
+// Least squares ‖A z − y‖² + zᵀ P z through the normal equations (AᵀA + P) z = Aᵀy.
+// `row(k, a)` fills row k of A; A has `rows` rows.
+template <typename RowFn>
+Vector regularised_least_squares(int rows, RowFn row, const std::vector<double>& y,
+                                 const Matrix& penalty) {
+  Matrix m = penalty;
+  Vector rhs{};
+  Vector a{};
+  for (int k = 0; k < rows; ++k) {
+    row(k, a);
+    for (int i = 0; i < kN; ++i) {
+      if (a[i] == 0) continue;
+      rhs[i] += a[i] * y[k];
+      for (int j = 0; j < kN; ++j) m[i][j] += a[i] * a[j];
+    }
+  }
+  return solve_spd(m, rhs);
+}
+
+// v0 (or κ0) followed by its 39 derivatives -> the 40-value profile: x_k = x_0 + dt·Σ_{j<k} ẋ_j.
+Vector integrate_profile(const Vector& z) {
+  Vector profile{};
+  profile[0] = z[0];
+  double sum = 0;
+  for (int k = 1; k < kN; ++k) {
+    sum += z[k];  // numpy cumsum of the derivatives, then scaled by dt
+    profile[k] = z[0] + sum * kDt;
+  }
+  return profile;
+}
+
+// Speed fit (§3.4): d_k ≈ dt·v_k·(cos h_k, sin h_k), rows interleaved x, y; jerk penalty
+// 1e-4·‖a_{j+1} − a_j‖² over the accelerations (unknowns 1..39).
+Vector fit_velocity(const std::vector<EgoState>& p) {
+  std::vector<double> y(2 * kN);
+  for (int k = 0; k < kN; ++k) {
+    y[2 * k] = p[k + 1].x - p[k].x;
+    y[2 * k + 1] = p[k + 1].y - p[k].y;
+  }
+  auto row = [&](int r, Vector& a) {
+    int k = r / 2;
+    double direction = r % 2 == 0 ? std::cos(p[k].heading) : std::sin(p[k].heading);
+    a.fill(0);
+    a[0] = direction * kDt;
+    for (int j = 1; j <= k; ++j) a[j] = direction * (kDt * kDt);
+  };
+  // RᵀR of the first-difference matrix acting on unknowns 1..39.
+  Matrix penalty{};
+  for (int j = 1; j + 1 < kN; ++j) {
+    penalty[j][j] += kJerkPenalty;
+    penalty[j + 1][j + 1] += kJerkPenalty;
+    penalty[j][j + 1] -= kJerkPenalty;
+    penalty[j + 1][j] -= kJerkPenalty;
+  }
+  return integrate_profile(regularised_least_squares(2 * kN, row, y, penalty));
+}
+
+// Curvature fit (§3.4): Δh_k ≈ dt·v_k·κ_k; penalties 1e-10 on κ0, 1e-2 on each curvature rate.
+Vector fit_curvature(const std::vector<EgoState>& p, const Vector& velocity) {
+  std::vector<double> y(kN);
+  for (int k = 0; k < kN; ++k) y[k] = principal_value(p[k + 1].heading - p[k].heading);
+  auto row = [&](int k, Vector& a) {
+    a.fill(0);
+    a[0] = velocity[k] * kDt;
+    for (int j = 1; j <= k; ++j) a[j] = velocity[k] * (kDt * kDt);
+  };
+  Matrix penalty{};
+  penalty[0][0] = kInitialCurvaturePenalty;
+  for (int j = 1; j < kN; ++j) penalty[j][j] = kCurvatureRatePenalty;
+  return integrate_profile(regularised_least_squares(kN, row, y, penalty));
+}
+
+// Lateral model (e, ψ, δ) composed over the horizon (§3.4 step 3), one-step LQR on its result.
+double lateral_steering_rate(const std::array<double, 3>& initial,
+                             const std::array<double, kHorizon>& speeds,
+                             const std::array<double, kHorizon>& curvatures) {
+  using Mat3 = std::array<std::array<double, 3>, 3>;
+  Mat3 a = {{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}};
+  std::array<double, 3> b = {0, 0, 0}, g = {0, 0, 0};
+  auto apply = [](const Mat3& m, const std::array<double, 3>& v) {
+    std::array<double, 3> out{};
+    for (int r = 0; r < 3; ++r) out[r] = m[r][0] * v[0] + m[r][1] * v[1] + m[r][2] * v[2];
+    return out;
+  };
+  for (int j = 0; j < kHorizon; ++j) {
+    Mat3 step = {{{1, speeds[j] * kDt, 0}, {0, 1, speeds[j] * kDt / ego_vehicle::kWheelBase},
+                  {0, 0, 1}}};
+    Mat3 next{};
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c)
+        next[r][c] = step[r][0] * a[0][c] + step[r][1] * a[1][c] + step[r][2] * a[2][c];
+    a = next;
+    b = apply(step, b);
+    b[2] += kDt;
+    g = apply(step, g);
+    g[1] += -speeds[j] * curvatures[j] * kDt;
+  }
+  std::array<double, 3> error = apply(a, initial);
+  for (int r = 0; r < 3; ++r) error[r] += g[r];
+  error[1] = principal_value(error[1]);
+  error[2] = principal_value(error[2]);
+  double numerator = 0, denominator = kRLateral;
+  for (int r = 0; r < 3; ++r) {
+    numerator += b[r] * kQLateral[r] * error[r];
+    denominator += b[r] * kQLateral[r] * b[r];
+  }
+  return -numerator / denominator;
+}
+
+}  // namespace
+
+LqrTracker::LqrTracker(const std::vector<EgoState>& reference) : reference_(reference) {
+  require(reference.size() == kNumSteps + 1, "LQR tracker needs {} reference states, got {}",
+          kNumSteps + 1, reference.size());
+  for (size_t k = 0; k < reference.size(); ++k)
+    require(std::isfinite(reference[k].x) && std::isfinite(reference[k].y) &&
+                std::isfinite(reference[k].heading),
+            "LQR reference pose {} is not finite", k);
+  velocity_ = fit_velocity(reference);
+  curvature_ = fit_curvature(reference, velocity_);
+}
+
+TrackerCommand LqrTracker::command(int step, const EgoState& state) const {
+  require(step >= 0 && step < kNumSteps, "LQR step {} outside [0, {})", step, kNumSteps);
+  // §3.4 step 1: look-ahead reference speed and curvature window padded with κ_r.
+  int r = std::min(step + kHorizon, kNumSteps - 1);
+  double reference_speed = velocity_[r];
+  std::array<double, kHorizon> curvatures;
+  for (int j = 0; j < kHorizon; ++j) curvatures[j] = step + j < r ? curvature_[step + j] : curvature_[r];
+
+  // §3.4 step 2: errors against the reference pose at the current step.
+  const EgoState& ref = reference_[step];
+  double dx = state.x - ref.x, dy = state.y - ref.y;
+  double lateral_error = -dx * std::sin(ref.heading) + dy * std::cos(ref.heading);
+  double heading_error = principal_value(state.heading - ref.heading);
+  double speed = state.vx;
+
+  // §3.4 step 3: the stopping branch, else the one-step longitudinal LQR with B = N·dt.
+  if (reference_speed <= kStoppingVelocity && speed <= kStoppingVelocity)
+    return {-kStoppingGain * (speed - reference_speed), 0.0};
+  constexpr double kB = kHorizon * kDt;
+  double acceleration = -(kB * kQLongitudinal * (speed - reference_speed)) /
+                        (kB * kQLongitudinal * kB + kRLongitudinal);
+  std::array<double, kHorizon> speeds;
+  double accel_sum = 0;
+  for (int j = 0; j < kHorizon; ++j) {
+    speeds[j] = speed + accel_sum * kDt;
+    accel_sum += acceleration;
+  }
+  double steering_rate = lateral_steering_rate({lateral_error, heading_error, state.steering_angle},
+                                               speeds, curvatures);
+  return {acceleration, steering_rate};
+}
+
+}  // namespace sgdrive

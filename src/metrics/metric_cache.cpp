@@ -1,0 +1,31 @@
+#include "metrics/metric_cache.h"
+
+#include "common/error.h"
+#include "scene/ego_vehicle.h"
+
+namespace sgdrive {
+
+namespace {
+constexpr double kDrivableAreaRadius = 100;  // navsim.md §8: the ±100 m square
+}
+
+MetricCache build_metric_cache(const Scene& scene, NavsimVersion version) {
+  require(scene.map != nullptr, "scene {}: the metric cache needs the scene's map", scene.metadata.token);
+  // v2's 4 + 8 frame scenes suffice: the observation needs 0..4 s, the human trajectory 8 poses.
+  require(int(scene.frames.size()) >= Scene::kCurrentFrame + 9, "scene {}: the metric cache needs 8 future frames, got {} frames",
+          scene.metadata.token, scene.frames.size());
+  const Frame& current = scene.current();
+  const Map& map = *scene.map;
+  MetricCache cache{current.token,
+                    version,
+                    current.ego,
+                    current.timestamp_us,
+                    build_observation(scene, version),
+                    DrivableAreaMap(map, ego_vehicle::footprint(current.ego.pose).center.position(), kDrivableAreaRadius),
+                    route_lane_ids(map, current.roadblock_ids),
+                    route_centerline(map, current.roadblock_ids, current.ego.pose),
+                    scene.future_trajectory(8)};
+  return cache;
+}
+
+}  // namespace sgdrive

@@ -1,0 +1,31 @@
+// The metric cache (navsim.md §8): everything the scorer needs about one scene, built once from
+// the Scene — the ego's current state, the ground-truth observation, the drivable-area map, the
+// route's lanes, PDM-Closed's centerline and the human trajectory.
+#pragma once
+
+#include <string>
+
+#include "geometry/polyline.h"
+#include "metrics/drivable_area.h"
+#include "metrics/observation.h"
+#include "scene/scene.h"
+
+namespace sgdrive {
+
+struct MetricCache {
+  std::string token;
+  NavsimVersion version = NavsimVersion::v1;
+  // Current ego state (§8): rear-axle pose, vehicle-frame velocity and acceleration; steering 0.
+  EgoStatus ego;
+  int64_t timestamp_us = 0;
+  Observation observation;         // 51 (v1) / 41 (v2) steps at 0.1 s
+  DrivableAreaMap drivable_area;   // ±100 m around the ego box centre
+  RouteLaneIds route_lanes;        // of the uncorrected route; PDM-Closed's correction comes with §9
+  Polyline centerline;             // route_centerline (navsim.md §9)
+  Trajectory human_trajectory;     // 8 logged poses at 0.5 s in the current ego frame
+  // PDM-Closed's reference trajectory (51 states, §9) is not built yet; EP will need it.
+};
+
+MetricCache build_metric_cache(const Scene& scene, NavsimVersion version);
+
+}  // namespace sgdrive
