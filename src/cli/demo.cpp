@@ -51,7 +51,9 @@ void add_demo(CLI::App& app) {
                                              "synthetic data set, draw scenes, summarise");
   cmd->add_option("--out", request->out, "Output folder")->capture_default_str();
   cmd->add_option("--preset", request->preset, "World preset")->capture_default_str();
-  cmd->add_option("--threads", request->threads, "Worker threads (0 = all cores)")->capture_default_str();
+  cmd->add_option("--threads", request->threads, "Worker threads (0 = all cores)")
+      ->check(CLI::Range(0, 1024))
+      ->capture_default_str();
   cmd->add_option("--figures", request->figures, "Scenes to draw")->check(CLI::Range(0, 100))->capture_default_str();
   cmd->callback([request] { run_demo(*request); });
 }

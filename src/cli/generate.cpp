@@ -25,8 +25,12 @@ void add_generate(CLI::App& app) {
                       ") or a JSON file")
       ->capture_default_str();
   cmd->add_option("--out", request->out, "Output data set file (SQLite); written atomically")->required();
-  cmd->add_option("--seed", request->seed, "Override the preset's seed (>= 0)");
-  cmd->add_option("--threads", request->threads, "Worker threads (0 = all cores)")->capture_default_str();
+  cmd->add_option("--seed", request->seed, "Override the preset's seed")->check(CLI::Validator(
+      [](const std::string& text) { return text.rfind('-', 0) == 0 ? std::string("must be >= 0") : std::string(); },
+      "SEED >= 0"));
+  cmd->add_option("--threads", request->threads, "Worker threads (0 = all cores)")
+      ->check(CLI::Range(0, 1024))
+      ->capture_default_str();
   cmd->callback([request] { run_generate(*request); });
 }
 
