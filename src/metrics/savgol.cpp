@@ -1,0 +1,118 @@
+#include "metrics/savgol.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "common/error.h"
+
+namespace sgdrive {
+namespace {
+
+// Solves the small dense system m·u = b (m is (k×k), row-major) by Gaussian elimination with
+// partial pivoting; m is the Gram matrix of a Vandermonde design, so it is symmetric positive
+// definite whenever the window holds more samples than the polynomial has coefficients.
+std::vector<double> solve(std::vector<double> m, std::vector<double> b) {
+  const size_t k = b.size();
+  for (size_t col = 0; col < k; ++col) {
+    size_t pivot = col;
+    for (size_t r = col + 1; r < k; ++r)
+      if (std::abs(m[r * k + col]) > std::abs(m[pivot * k + col])) pivot = r;
+    for (size_t c = 0; c < k; ++c) std::swap(m[col * k + c], m[pivot * k + c]);
+    std::swap(b[col], b[pivot]);
+    for (size_t r = col + 1; r < k; ++r) {
+      const double f = m[r * k + col] / m[col * k + col];
+      for (size_t c = col; c < k; ++c) m[r * k + c] -= f * m[col * k + c];
+      b[r] -= f * b[col];
+    }
+  }
+  std::vector<double> u(k);
+  for (size_t r = k; r-- > 0;) {
+    double sum = b[r];
+    for (size_t c = r + 1; c < k; ++c) sum -= m[r * k + c] * u[c];
+    u[r] = sum / m[r * k + r];
+  }
+  return u;
+}
+
+// Weights w with Σ_j w[j]·y_j = (deriv-th derivative at `at` of the least-squares polynomial of
+// degree `order` through the samples (positions[j], y_j)) / delta^deriv. This is scipy's
+// minimum-norm lstsq of A·w = e with A[r][j] = positions[j]^r: w = Aᵀ(AAᵀ)⁻¹e.
+std::vector<double> fit_weights(const std::vector<double>& positions, int order, double at,
+                                int deriv, double delta) {
+  const size_t k = order + 1;
+  std::vector<std::vector<double>> powers(k, std::vector<double>(positions.size()));
+  for (size_t j = 0; j < positions.size(); ++j) {
+    double p = 1;
+    for (size_t r = 0; r < k; ++r, p *= positions[j]) powers[r][j] = p;
+  }
+  std::vector<double> gram(k * k, 0.0);
+  for (size_t r = 0; r < k; ++r)
+    for (size_t c = 0; c < k; ++c)
+      for (size_t j = 0; j < positions.size(); ++j) gram[r * k + c] += powers[r][j] * powers[c][j];
+  // e[r] = d^deriv/dt^deriv t^r at t = at, i.e. r!/(r−deriv)! · at^(r−deriv).
+  std::vector<double> e(k, 0.0);
+  for (size_t r = deriv; r < k; ++r) {
+    double falling = 1;
+    for (size_t i = 0; i < size_t(deriv); ++i) falling *= double(r - i);
+    e[r] = falling * std::pow(at, double(r - deriv)) / std::pow(delta, deriv);
+  }
+  const std::vector<double> u = solve(gram, e);
+  std::vector<double> w(positions.size(), 0.0);
+  for (size_t j = 0; j < positions.size(); ++j)
+    for (size_t r = 0; r < k; ++r) w[j] += powers[r][j] * u[r];
+  return w;
+}
+
+void check_arguments(int window, int polyorder, int deriv, double delta) {
+  require(window >= 1, "savgol: window length {} must be positive", window);
+  require(polyorder >= 0 && polyorder < window,
+          "savgol: polyorder {} must be in [0, window length {})", polyorder, window);
+  require(deriv >= 0, "savgol: deriv {} must be non-negative", deriv);
+  require(std::isfinite(delta) && delta > 0, "savgol: delta {} must be positive", delta);
+}
+
+// The edge samples [from, to) from a fit to the `window` samples starting at `start`; positions
+// are taken relative to the window's middle, which changes nothing but the conditioning.
+void fit_edge(const std::vector<double>& x, size_t start, size_t window, size_t from, size_t to,
+              int polyorder, int deriv, double delta, std::vector<double>& y) {
+  const double middle = (window - 1) / 2.0;
+  std::vector<double> positions(window);
+  for (size_t j = 0; j < window; ++j) positions[j] = j - middle;
+  for (size_t i = from; i < to; ++i) {
+    const std::vector<double> w =
+        fit_weights(positions, polyorder, double(i - start) - middle, deriv, delta);
+    double sum = 0;
+    for (size_t j = 0; j < window; ++j) sum += w[j] * x[start + j];
+    y[i] = sum;
+  }
+}
+
+}  // namespace
+
+std::vector<double> savgol_coeffs(int window, int polyorder, int deriv, double delta) {
+  check_arguments(window, polyorder, deriv, delta);
+  const double pos = window % 2 == 1 ? window / 2 : window / 2 - 0.5;
+  std::vector<double> positions(window);
+  for (int j = 0; j < window; ++j) positions[j] = j - pos;
+  return fit_weights(positions, polyorder, 0.0, deriv, delta);
+}
+
+std::vector<double> savgol_filter(const std::vector<double>& x, int window, int polyorder,
+                                  int deriv, double delta) {
+  require(!x.empty(), "savgol: empty signal");
+  window = std::min<int>(window, int(x.size()));
+  const std::vector<double> w = savgol_coeffs(window, polyorder, deriv, delta);
+  const size_t n = x.size(), len = size_t(window), half = len / 2, lead = (len - 1) / 2;
+  std::vector<double> y(n, 0.0);
+  // Interior: every sample whose window lies inside the signal (the rest is overwritten below).
+  for (size_t i = lead; i + len - lead <= n; ++i) {
+    double sum = 0;
+    for (size_t j = 0; j < len; ++j) sum += w[j] * x[i - lead + j];
+    y[i] = sum;
+  }
+  fit_edge(x, 0, len, 0, half, polyorder, deriv, delta, y);
+  fit_edge(x, n - len, len, n - half, n, polyorder, deriv, delta, y);
+  return y;
+}
+
+}  // namespace sgdrive
