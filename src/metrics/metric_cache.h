@@ -7,6 +7,7 @@
 
 #include "geometry/polyline.h"
 #include "metrics/drivable_area.h"
+#include "metrics/ego_state.h"
 #include "metrics/observation.h"
 #include "scene/scene.h"
 
@@ -23,7 +24,9 @@ struct MetricCache {
   RouteLaneIds route_lanes;        // of the uncorrected route; PDM-Closed's correction comes with §9
   Polyline centerline;             // route_centerline (navsim.md §9)
   Trajectory human_trajectory;     // 8 logged poses at 0.5 s in the current ego frame
-  // PDM-Closed's reference trajectory (51 states, §9) is not built yet; EP will need it.
+  // PDM-Closed's reference trajectory (§9): 51 states at 0.1 s (x, y, heading; velocities zero),
+  // filled by pdm_closed.h at caching time; empty until then. EP normalises against it (§5).
+  std::vector<EgoState> reference_trajectory;
 };
 
 MetricCache build_metric_cache(const Scene& scene, NavsimVersion version);
