@@ -9,6 +9,7 @@ void add_generate(CLI::App& app);
 void add_info(CLI::App& app);
 void add_viz(CLI::App& app);
 void add_demo(CLI::App& app);
+void add_evaluate(CLI::App& app);
 
 // Shared by generate and demo: prints what was generated.
 struct GenerateRequest {

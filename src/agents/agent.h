@@ -1,0 +1,68 @@
+// One interface for every planner (DESIGN.md agents/). An agent sees only what NAVSIM gives it
+// (navsim.md §1): 4 frames of ego status relative to the current pose, the driving command and the
+// sensors it asked for. Agents that need more (the human replays the log) declare themselves
+// privileged and get the whole Scene instead.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "common/error.h"
+#include "scene/dataset.h"
+#include "scene/scene.h"
+
+namespace sgdrive {
+
+// One history frame's ego status (navsim.md §1).
+struct AgentEgoStatus {
+  SE2 pose;                     // rear axle relative to the current pose (identity at t = 0)
+  Vec2 velocity;                // vehicle frame, as logged
+  Vec2 acceleration;            // vehicle frame, as logged
+  std::array<float, 4> command{};  // one-hot: left, forward, right, unknown
+};
+
+struct AgentInput {
+  std::string token;
+  std::array<AgentEgoStatus, Scene::kNumHistoryFrames> ego;  // t = -1.5, -1.0, -0.5, 0 s
+  std::vector<SensorData> sensors;  // per history frame; filled as the agent's sensors() asked
+  const AgentEgoStatus& current() const { return ego.back(); }
+};
+
+// The non-privileged view of a scene: history frames only, the future never reaches the agent.
+inline AgentInput agent_input(const Scene& scene) {
+  require(int(scene.frames.size()) > Scene::kCurrentFrame, "scene {}: {} frames, no current frame",
+          scene.metadata.token, scene.frames.size());
+  AgentInput input;
+  input.token = scene.metadata.token;
+  const SE2& now = scene.current().ego.pose;
+  for (int i = 0; i < Scene::kNumHistoryFrames; ++i) {
+    const Frame& f = scene.frames[i];
+    input.ego[i] = {now.to_local(f.ego.pose), f.ego.velocity, f.ego.acceleration, one_hot(f.command)};
+    input.sensors.push_back(f.sensors);
+  }
+  return input;
+}
+
+class Agent {
+ public:
+  virtual ~Agent() = default;
+  virtual std::string name() const = 0;
+  // Sensors the evaluator loads for the history frames.
+  virtual SensorRequest sensors() const { return SensorRequest::none(); }
+  // Privileged agents read the whole scene (future included) through plan_privileged().
+  virtual bool privileged() const { return false; }
+  // 8 poses at 0.5 s in the current ego frame (navsim.md §1). Must be thread-safe: the evaluator
+  // plans many scenes at once.
+  virtual Trajectory plan(const AgentInput& input) const = 0;
+  virtual Trajectory plan_privileged(const Scene& scene) const {
+    fail("agent '{}' is not privileged: it plans from AgentInput only", name());
+  }
+};
+
+// The trajectory of `agent` for `scene`, through the door its privilege allows.
+inline Trajectory plan_scene(const Agent& agent, const Scene& scene) {
+  return agent.privileged() ? agent.plan_privileged(scene) : agent.plan(agent_input(scene));
+}
+
+}  // namespace sgdrive

@@ -1,0 +1,281 @@
+#include "metrics/pdm_closed.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <unordered_set>
+
+#include "common/error.h"
+#include "metrics/collision_metrics.h"
+#include "metrics/comfort.h"
+#include "metrics/drivable_metrics.h"
+#include "metrics/pdm_geometry.h"
+#include "metrics/pdm_score.h"
+#include "metrics/progress.h"
+#include "metrics/resample.h"
+#include "metrics/simulate.h"
+#include "scene/ego_vehicle.h"
+#include "scene/route.h"
+
+namespace sgdrive {
+
+namespace {
+
+constexpr double kStepS = 0.1;
+constexpr int64_t kStepUs = 100000;
+constexpr int kSteps = kPdmClosedStates - 1;  // 50 IDM updates, 0.1 s each
+
+// navsim.md §9 "Proposals".
+constexpr std::array<double, 3> kLateralOffsets = {0.0, -1.0, 1.0};
+constexpr std::array<double, 5> kSpeedFractions = {0.2, 0.4, 0.6, 0.8, 1.0};
+constexpr double kIdmMinGap = 1.0;        // s0, m
+constexpr double kIdmHeadway = 1.5;       // T, s
+constexpr double kIdmAccel = 1.5;         // a, m/s²
+constexpr double kIdmDecel = 3.0;         // b, m/s²
+constexpr double kIdmExponent = 10;
+constexpr int kLeaderUpdateEvery = 2;     // leader search on even step indices only
+constexpr double kCorridorHorizonS = 5;   // corridor length = max target speed × 5 s
+constexpr double kMinPathProgress = 1e-5; // poses are taken at x clipped to [1e-5, length]
+
+// navsim.md §9 "PDM-Closed's own forecast".
+constexpr double kForecastRadius = 100;
+constexpr int kForecastEvery = 2;         // one map per 0.2 s
+constexpr std::array<int, 4> kClassCaps = {50, 25, 10, 50};  // vehicles, pedestrians, bicycles, static
+
+int class_cap_slot(AgentClass cls) {
+  switch (cls) {
+    case AgentClass::vehicle: return 0;
+    case AgentClass::pedestrian: return 1;
+    case AgentClass::bicycle: return 2;
+    default: return 3;
+  }
+}
+
+// An IDM leader; the zero value is the step-0 entry that step 1 reuses (the −3 m/s² quirk, §9).
+struct Leader {
+  double progress = 0;   // x_lead
+  double speed = 0;      // v_lead
+  double rear_gap = 0;   // l_rear
+};
+
+double idm_acceleration(double v, double x, double target_speed, const Leader& leader) {
+  double desired_gap = kIdmMinGap + v * kIdmHeadway + v * (v - leader.speed) / (2 * std::sqrt(kIdmAccel * kIdmDecel));
+  double gap = std::max(leader.progress - x - leader.rear_gap, kIdmMinGap);
+  double acc = kIdmAccel * (1 - std::pow(v / target_speed, kIdmExponent) - std::pow(desired_gap / gap, 2));
+  return std::clamp(acc, -kIdmDecel, kIdmAccel);
+}
+
+// The nearest forecast entry ahead in the corridor (§9 "Leaders"), else the path's end.
+Leader find_leader(const Polyline& path, double progress, const SE2& pose, double corridor_length,
+                   const OccupancyMap& map) {
+  Leader none{path.length(), 0, ego_vehicle::kHalfLength};
+  Polyline ahead = path.slice(progress, progress + corridor_length);
+  if (ahead.size() < 2 || ahead.length() <= 0) return none;
+  Geometry corridor = Geometry::linestring(ahead.points()).buffer(ego_vehicle::kWidth / 2, CapStyle::square);
+  Geometry footprint = Geometry::from_box(ego_vehicle::footprint(pose));
+  bool found = false;
+  Leader best;
+  double best_distance = 0;
+  for (size_t i : map.intersecting(corridor)) {
+    if (path.project(map.polygon(i).centroid()).s <= progress) continue;
+    double distance = footprint.distance(map.polygon(i));
+    if (found && distance >= best_distance) continue;
+    found = true;
+    best_distance = distance;
+    double speed = 0;  // static objects and red lights
+    if (!map.is_red_light(i) && is_dynamic(map.objects()[i].cls)) {
+      const WorldObject& o = map.objects()[i];
+      speed = o.velocity.norm() * std::cos(o.box.center.heading - pose.heading);
+    }
+    best = {progress + distance, speed, 0};
+  }
+  return found ? best : none;
+}
+
+EgoState path_state(const Polyline& path, double x, int64_t time_us) {
+  SE2 pose = path.pose_at(std::clamp(x, kMinPathProgress, path.length()));
+  EgoState s;
+  s.x = pose.x;
+  s.y = pose.y;
+  s.heading = pose.heading;
+  s.time_us = time_us;
+  return s;
+}
+
+// One IDM proposal: 51 unsimulated states along `path` (§9 "Proposals", "Leader search").
+std::vector<EgoState> idm_proposal(const Polyline& path, double target_speed, double corridor_length,
+                                   const EgoState& ego, const Observation& forecast) {
+  double x = path.project({ego.x, ego.y}).s;
+  double v = ego.vx;
+  std::vector<EgoState> states{path_state(path, x, ego.time_us)};
+  Leader leader;  // zero-initialised step-0 entry
+  for (int step = 1; step <= kSteps; ++step) {
+    if (step % kLeaderUpdateEvery == 0) {
+      const EgoState& prev = states.back();
+      leader = find_leader(path, x, SE2(prev.x, prev.y, prev.heading), corridor_length, forecast.steps[step]);
+    }
+    double acc = idm_acceleration(v, x, target_speed, leader);
+    x += kStepS * v;
+    v += kStepS * acc;  // explicit Euler, v not clamped at 0 (§9)
+    states.push_back(path_state(path, x, ego.time_us + step * kStepUs));
+  }
+  return states;
+}
+
+// The v1.1 sub-metrics except EP, which needs every proposal's masked progress first.
+PdmSubScores proposal_sub_scores(const std::vector<EgoState>& simulated, const MetricCache& cache) {
+  PdmSubScores s;
+  PdmGeometry geometry = pdm_geometry(simulated, cache);
+  s.no_collision = no_at_fault_collisions(simulated, geometry, cache);
+  s.drivable_area = drivable_area_compliance(geometry);
+  s.driving_direction = driving_direction_compliance(geometry);
+  s.time_to_collision = time_to_collision_within_bound(simulated, geometry, cache);
+  s.comfort = comfort_checks(simulated).score;
+  return s;
+}
+
+}  // namespace
+
+PdmClosedInput pdm_closed_input(const Scene& scene) {
+  require(scene.map != nullptr, "scene {}: PDM-Closed needs the scene's map", scene.metadata.token);
+  const Map& map = *scene.map;
+  const Frame& frame = scene.current();
+  PdmClosedInput input;
+  input.ego.x = frame.ego.pose.x;
+  input.ego.y = frame.ego.pose.y;
+  input.ego.heading = frame.ego.pose.heading;
+  input.ego.vx = frame.ego.velocity.x;
+  input.ego.vy = frame.ego.velocity.y;
+  input.ego.ax = frame.ego.acceleration.x;
+  input.ego.ay = frame.ego.acceleration.y;
+  input.ego.time_us = frame.timestamp_us;
+  input.objects = world_objects(frame);
+
+  std::vector<LaneGraphNode> lanes = route_lanes(map, route_blocks(map, frame.roadblock_ids));
+  double best_heading_error = INFINITY;
+  std::unordered_set<MapId> route_connectors;
+  for (const LaneGraphNode& node : lanes) {
+    if (node.is_connector) route_connectors.insert(node.id);
+    const Ring& polygon = map.polygon(node.is_connector ? MapLayer::lane_connector : MapLayer::lane, node.id);
+    if (!point_in_ring(polygon, frame.ego.pose.position())) continue;
+    const Polyline& baseline = node.is_connector ? map.lane_connector(node.id)->baseline : map.lane(node.id)->baseline;
+    double limit = node.is_connector ? map.lane_connector(node.id)->speed_limit_mps : map.lane(node.id)->speed_limit_mps;
+    double error = std::abs(wrap_angle(baseline.heading_at(baseline.project(frame.ego.pose.position()).s) -
+                                       frame.ego.pose.heading));
+    if (error < best_heading_error) {
+      best_heading_error = error;
+      input.speed_limit_mps = limit > 0 ? limit : 15;  // §9: 15 m/s when the limit is absent
+    }
+  }
+  for (MapId id : red_lane_connectors(frame))
+    if (route_connectors.count(id)) input.red_lights.push_back({id, map.lane_connector(id)->polygon});
+  return input;
+}
+
+Observation pdm_closed_forecast(const PdmClosedInput& input) {
+  SE2 ego_pose(input.ego.x, input.ego.y, input.ego.heading);
+  OrientedBox ego_box = ego_vehicle::footprint(ego_pose);
+  Geometry footprint = Geometry::from_box(ego_box);
+  Vec2 center = ego_box.center.position();
+
+  // Nearest first, capped per class, initial collisions left out.
+  std::vector<const WorldObject*> near;
+  for (const WorldObject& o : input.objects)
+    if (distance(o.box.center.position(), center) <= kForecastRadius) near.push_back(&o);
+  std::stable_sort(near.begin(), near.end(), [&](const WorldObject* a, const WorldObject* b) {
+    return distance(a->box.center.position(), center) < distance(b->box.center.position(), center);
+  });
+  std::array<int, 4> taken{};
+  std::vector<WorldObject> kept;
+  for (const WorldObject* o : near) {
+    int slot = class_cap_slot(o->cls);
+    if (taken[slot] >= kClassCaps[slot]) continue;
+    ++taken[slot];
+    if (footprint.intersects(Geometry::from_box(o->box))) continue;
+    kept.push_back(*o);
+  }
+  std::vector<OccupancyMap::RedLight> lights;
+  for (const OccupancyMap::RedLight& light : input.red_lights) {
+    bool fully_inside = Geometry::polygon(light.polygon).contains(footprint);
+    if (!fully_inside) lights.push_back(light);
+  }
+
+  Observation forecast;
+  for (int step = 0; step < kPdmClosedStates; ++step) {
+    double t = (step / kForecastEvery) * kForecastEvery * kStepS;
+    std::vector<WorldObject> moved = kept;
+    for (WorldObject& o : moved) {
+      if (!is_dynamic(o.cls)) continue;
+      Vec2 direction = unit(o.box.center.heading);
+      if (dot(o.velocity, direction) < 0) direction = -direction;  // driving backwards
+      o.box.center = SE2(o.box.center.position() + direction * (o.velocity.norm() * t), o.box.center.heading);
+    }
+    forecast.steps.emplace_back(std::move(moved), lights);
+  }
+  return forecast;
+}
+
+std::vector<std::vector<EgoState>> pdm_closed_proposals(const PdmClosedInput& input, const Polyline& centerline,
+                                                        const Observation& forecast) {
+  require(centerline.size() >= 2, "PDM-Closed needs a route centerline with at least 2 points, got {}",
+          centerline.size());
+  require(int(forecast.steps.size()) >= kPdmClosedStates, "PDM-Closed's forecast needs {} steps, got {}",
+          kPdmClosedStates, forecast.steps.size());
+  require(std::isfinite(input.ego.x) && std::isfinite(input.ego.y) && std::isfinite(input.ego.vx),
+          "PDM-Closed: non-finite ego state");
+  require(input.speed_limit_mps > 0, "PDM-Closed: speed limit must be positive, got {}", input.speed_limit_mps);
+  double corridor_length = kSpeedFractions.back() * input.speed_limit_mps * kCorridorHorizonS;
+  std::vector<std::vector<EgoState>> proposals;
+  for (double offset : kLateralOffsets) {
+    Polyline path = offset == 0 ? centerline : centerline.offset(offset);
+    for (double fraction : kSpeedFractions)
+      proposals.push_back(idm_proposal(path, fraction * input.speed_limit_mps, corridor_length, input.ego, forecast));
+  }
+  return proposals;
+}
+
+std::vector<EgoState> pdm_closed_trajectory(const PdmClosedInput& input, const MetricCache& forecast_cache) {
+  std::vector<std::vector<EgoState>> proposals =
+      pdm_closed_proposals(input, forecast_cache.centerline, forecast_cache.observation);
+  std::vector<std::vector<EgoState>> references;
+  for (const std::vector<EgoState>& p : proposals)
+    references.emplace_back(p.begin(), p.begin() + kNumSimulationStates);
+  std::vector<std::vector<EgoState>> simulated = simulate_trajectories(input.ego, references);
+
+  std::vector<PdmSubScores> scores(proposals.size());
+  std::vector<double> masked(proposals.size());
+  for (size_t i = 0; i < proposals.size(); ++i) {
+    scores[i] = proposal_sub_scores(simulated[i], forecast_cache);
+    masked[i] = masked_progress(raw_progress(simulated[i], forecast_cache.centerline), scores[i].no_collision,
+                                scores[i].drivable_area);
+  }
+  // EP normalises by the best masked progress among the proposals themselves (§9, §5 EP).
+  double best_progress = *std::max_element(masked.begin(), masked.end());
+  size_t best = 0;
+  double best_score = -1;
+  for (size_t i = 0; i < proposals.size(); ++i) {
+    scores[i].ego_progress =
+        ego_progress_score(masked[i], best_progress, scores[i].no_collision * scores[i].drivable_area);
+    double score = pdm_score(scores[i]);
+    if (score > best_score) {  // strict: the first proposal wins ties
+      best_score = score;
+      best = i;
+    }
+  }
+  return proposals[best];
+}
+
+void add_pdm_closed_reference(const Scene& scene, MetricCache& cache) {
+  PdmClosedInput input = pdm_closed_input(scene);
+  Observation forecast = pdm_closed_forecast(input);
+  std::swap(cache.observation, forecast);
+  try {
+    cache.reference_trajectory = pdm_closed_trajectory(input, cache);
+  } catch (...) {
+    std::swap(cache.observation, forecast);
+    throw;
+  }
+  std::swap(cache.observation, forecast);
+}
+
+}  // namespace sgdrive

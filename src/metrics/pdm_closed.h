@@ -1,0 +1,53 @@
+// PDM-Closed, NAVSIM's reference planner (navsim.md §9), run once per scene at caching time: 15
+// IDM proposals (3 lateral offsets × 5 target speeds) along the route centerline against its own
+// constant-velocity forecast, simulated and scored with the default scorer; the best one's
+// unsimulated states are the metric cache's reference trajectory (EP normalises against it, §5).
+#pragma once
+
+#include <vector>
+
+#include "metrics/ego_state.h"
+#include "metrics/metric_cache.h"
+#include "metrics/observation.h"
+#include "scene/scene.h"
+
+namespace sgdrive {
+
+// The reference trajectory: 0..5 s at 0.1 s (navsim.md §8 `trajectory`).
+constexpr int kPdmClosedStates = 51;
+
+// What PDM-Closed sees of a scene's current frame (the centerline comes from the metric cache).
+struct PdmClosedInput {
+  EgoState ego;                                    // current state, stamped with the frame's time
+  double speed_limit_mps = 15;                     // of the starting lane; 15 m/s when unknown (§9)
+  std::vector<WorldObject> objects;                // current annotations, world frame
+  std::vector<OccupancyMap::RedLight> red_lights;  // on-route lane connectors with a red light
+};
+
+// The pieces above from the scene's current frame. The starting lane is the on-route lane or
+// connector containing the rear axle with the smallest heading error (§9 "Starting lane").
+PdmClosedInput pdm_closed_input(const Scene& scene);
+
+// PDM-Closed's own forecast (§9): objects within 100 m of the ego box centre (at most 50 vehicles,
+// 25 pedestrians, 10 bicycles, 50 static objects, nearest first), agents at constant speed along
+// their heading, a map every 0.2 s serving two 0.1 s indices, red lights always present: 51 steps.
+// Objects overlapping the initial footprint, and red lights the ego is fully inside, are left out:
+// they are PDM-Closed's initial-collision list, ignored by its leader search and its scorer alike.
+Observation pdm_closed_forecast(const PdmClosedInput& input);
+
+// The 15 proposals' unsimulated states (x, y, heading; velocities zero), 51 each, in NAVSIM's
+// order: path-major (centerline, −1 m, +1 m), then target-speed fractions 0.2 … 1.0.
+std::vector<std::vector<EgoState>> pdm_closed_proposals(const PdmClosedInput& input, const Polyline& centerline,
+                                                        const Observation& forecast);
+
+// The selected proposal (51 states). `forecast_cache` is the scene's metric cache with its
+// observation replaced by pdm_closed_forecast(input): the proposals' first 41 states are simulated
+// (§3.4–3.5) and scored with the v1.1 sub-metrics against it, EP normalised among the proposals;
+// the arg-max (first on ties) wins. Throws Error if the centerline has fewer than 2 points.
+std::vector<EgoState> pdm_closed_trajectory(const PdmClosedInput& input, const MetricCache& forecast_cache);
+
+// Fills cache.reference_trajectory for `scene` (the cache must be build_metric_cache(scene, ...)).
+// The observation is swapped for the forecast while scoring and restored afterwards.
+void add_pdm_closed_reference(const Scene& scene, MetricCache& cache);
+
+}  // namespace sgdrive

@@ -1,0 +1,44 @@
+// The end-to-end NAVSIM v1.1 scorer (navsim.md §2–§5, §7): agent trajectories of one scene ->
+// simulated ego states -> NC, DAC, DDC, TTC, EP, C and the PDM score, batched with PDM-Closed's
+// reference as NAVSIM batches them (index 0 = PDM-Closed, then the agent's proposals).
+#pragma once
+
+#include <vector>
+
+#include "metrics/metric_cache.h"
+#include "metrics/pdm_score.h"
+
+namespace sgdrive {
+
+struct ProposalScore {
+  PdmSubScores sub;
+  double score = 0;  // PDMS = NC·DAC·(5·EP + 5·TTC + 2·C)/12
+};
+
+struct PdmResult {
+  std::string token;
+  // False when the metric cache has no PDM-Closed reference: EP then takes its "best progress
+  // ≤ 5 m" branch (EP = 1 unless NC·DAC = 0, §5 EP), so EP is not comparable with NAVSIM's.
+  bool reference_available = false;
+  ProposalScore reference;               // PDM-Closed's own scores; zeros when unavailable
+  std::vector<ProposalScore> proposals;  // one per agent trajectory, in order
+};
+
+// What a submitted trajectory must look like (navsim.md §1: 8 poses at 0.5 s). Poses further
+// than kMaxPoseDistance_m from the ego (600 m in 4 s is > 500 km/h) are rejected as absurd.
+constexpr int kTrajectoryPoses = 8;
+constexpr double kTrajectoryInterval_s = 0.5;
+constexpr double kMaxPoseDistance_m = 600;
+
+// Throws Error naming the scene token on a malformed trajectory (pose count, interval,
+// non-finite or absurd pose).
+void check_trajectory(const Trajectory& trajectory, const std::string& token);
+
+// Scores every agent trajectory of one scene. EP normalises each proposal by the max of its own
+// and the reference's masked progress (NAVSIM scores [PDM-Closed, agent] pairs, §5 EP), so the
+// result for one trajectory does not depend on the others. Proposals are independent: results
+// do not depend on `threads` (0 = all cores). Errors name the scene token.
+PdmResult score_proposals(const MetricCache& cache, const std::vector<Trajectory>& agent_trajectories,
+                          int threads = 1);
+
+}  // namespace sgdrive

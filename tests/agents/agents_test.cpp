@@ -1,0 +1,86 @@
+#include "agents/simple_agents.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "common/error.h"
+
+namespace sgdrive {
+namespace {
+
+// 14 frames driving north (+y) 2 m per frame; frame i at (0, 2i), heading π/2, so in the current
+// frame (i = 3) frame i lies at x = 2(i − 3), y = 0.
+Scene northbound_scene() {
+  Scene scene;
+  scene.metadata.token = "north";
+  for (int i = 0; i < Scene::kNumFrames; ++i) {
+    Frame f;
+    f.ego.pose = SE2(0, 2 * i, M_PI / 2);
+    f.ego.velocity = {3.0 + i, 4.0};
+    f.ego.acceleration = {0.5 * i, -0.1};
+    f.command = i == Scene::kCurrentFrame ? DrivingCommand::left : DrivingCommand::forward;
+    scene.frames.push_back(f);
+  }
+  return scene;
+}
+
+TEST(AgentInput, HistoryRelativeToTheCurrentPoseAndNothingElse) {
+  AgentInput in = agent_input(northbound_scene());
+  EXPECT_EQ(in.token, "north");
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_NEAR(in.ego[i].pose.x, 2.0 * (i - 3), 1e-12);
+    EXPECT_NEAR(in.ego[i].pose.y, 0, 1e-12);
+    EXPECT_NEAR(in.ego[i].pose.heading, 0, 1e-12);
+    EXPECT_EQ(in.ego[i].velocity.x, 3.0 + i);  // logged vehicle-frame values, untouched
+    EXPECT_EQ(in.ego[i].acceleration.x, 0.5 * i);
+  }
+  EXPECT_EQ(in.current().command, (std::array<float, 4>{1, 0, 0, 0}));  // left
+  EXPECT_EQ(in.ego[0].command, (std::array<float, 4>{0, 1, 0, 0}));     // forward
+  EXPECT_EQ(in.sensors.size(), 4u);
+}
+
+TEST(ConstantVelocity, StraightAheadAtTheCurrentSpeed) {
+  ConstantVelocityAgent agent;
+  EXPECT_FALSE(agent.privileged());
+  Scene scene = northbound_scene();
+  scene.frames[Scene::kCurrentFrame].ego.velocity = {3, 4};  // |v| = 5 m/s
+  Trajectory t = plan_scene(agent, scene);
+  ASSERT_EQ(t.poses.size(), 8u);
+  EXPECT_EQ(t.interval_s, 0.5);
+  for (int k = 1; k <= 8; ++k) {
+    EXPECT_DOUBLE_EQ(t.poses[k - 1].x, 2.5 * k);
+    EXPECT_EQ(t.poses[k - 1].y, 0);
+    EXPECT_EQ(t.poses[k - 1].heading, 0);
+  }
+  EXPECT_THROW(agent.plan_privileged(scene), Error);  // it may not read the future
+}
+
+TEST(Human, ReplaysTheLoggedFutureAndIsPrivileged) {
+  HumanAgent agent;
+  EXPECT_TRUE(agent.privileged());
+  Scene scene = northbound_scene();
+  Trajectory t = plan_scene(agent, scene);
+  ASSERT_EQ(t.poses.size(), 8u);
+  for (int k = 1; k <= 8; ++k) {
+    EXPECT_NEAR(t.poses[k - 1].x, 2.0 * k, 1e-12);
+    EXPECT_NEAR(t.poses[k - 1].y, 0, 1e-12);
+  }
+  EXPECT_THROW(agent.plan(agent_input(scene)), Error);
+  scene.frames.resize(8);  // only 4 future frames
+  EXPECT_THROW(plan_scene(agent, scene), Error);
+}
+
+TEST(Agents, FactoryKnowsItsNames) {
+  EXPECT_EQ(make_simple_agent("human")->name(), "human");
+  EXPECT_EQ(make_simple_agent("constant_velocity")->name(), "constant_velocity");
+  try {
+    make_simple_agent("transfuser");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("transfuser"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace sgdrive
