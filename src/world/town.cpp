@@ -511,6 +511,9 @@ void TownBuilder::build_junction(int n) {
       connector.speed_limit_mps =
           std::min({lane(from).speed_limit_mps, lane(to).speed_limit_mps,
                     std::sqrt(config_.comfort_lateral_accel / std::max(shape.max_curvature, 1e-9))});
+      // Turns stay slower than any road, however wide the junction.
+      if (m.turn != TurnType::straight)
+        connector.speed_limit_mps = std::min(connector.speed_limit_mps, 0.9 * config_.speed_limit_min);
       connector.turn = m.turn;
       connector.has_traffic_light = control.signalised;
       if (auto it = stop_line_of_lane_.find(from); it != stop_line_of_lane_.end())

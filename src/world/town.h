@@ -51,7 +51,7 @@ struct TownConfig {
   double node_jitter = 4;               // junction centres move up to this far in x and y, m
   double junction_rotation_deg = 3;     // each junction turns by up to this much
   double arm_skew_deg = 2;              // each road end turns by up to this much more
-  double junction_margin = 6;           // mouths sit this far beyond the widest road's half width
+  double junction_margin = 8;           // mouths sit this far beyond the widest road's half width
   double drop_road_probability = 0.2;   // grid edges tried for removal (T junctions, bends)
   double one_way_probability = 0.15;    // roads tried for one-way (kept only if connectivity holds)
   double curved_road_probability = 0.3; // roads that bulge sideways into arcs
