@@ -4,16 +4,8 @@
 set -eu
 sgdrive=$1
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
-cat > "$tmp/mini.json" <<'JSON'
-{
-  "name": "mini", "seed": 11,
-  "splits": {"train": {"towns": 1, "logs_per_town": 1}, "test": {"towns": 1, "logs_per_town": 1}},
-  "simulation": {"duration_s": 12},
-  "sensors": {"cameras": [{"name": "cam_f0", "width": 96, "height": 54}]}
-}
-JSON
-export SGDRIVE_QUIET=1
-"$sgdrive" generate --preset "$tmp/mini.json" --out "$tmp/mini.sqlite" --threads 2 >/dev/null
+source "$(dirname "$0")/mini_world.bash"
+make_mini_world "$sgdrive" 11 "$tmp/mini.sqlite"
 split=test
 [ -n "$("$sgdrive" info --data "$tmp/mini.sqlite" --list test | head -n 1)" ] || split=train
 for agent in human constant_velocity; do

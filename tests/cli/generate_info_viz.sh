@@ -3,15 +3,8 @@
 set -eu
 sgdrive=$1
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
-cat > "$tmp/mini.json" <<'JSON'
-{
-  "name": "mini", "seed": 5,
-  "splits": {"train": {"towns": 1, "logs_per_town": 1}, "test": {"towns": 1, "logs_per_town": 1}},
-  "simulation": {"duration_s": 12},
-  "sensors": {"cameras": [{"name": "cam_f0", "width": 96, "height": 54}]}
-}
-JSON
-SGDRIVE_QUIET=1 "$sgdrive" generate --preset "$tmp/mini.json" --out "$tmp/mini.sqlite" --threads 2
+source "$(dirname "$0")/mini_world.bash"
+make_mini_world "$sgdrive" 5 "$tmp/mini.sqlite"
 "$sgdrive" info --data "$tmp/mini.sqlite" | tee "$tmp/info.txt"
 grep -q "^test" "$tmp/info.txt"
 grep -q "cam_f0" "$tmp/info.txt"

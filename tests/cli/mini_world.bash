@@ -1,0 +1,14 @@
+# Sourced by the CLI tests (not a test itself: CTest runs tests/cli/*.sh only).
+# make_mini_world SGDRIVE SEED OUT: a one-town-per-split, 12 s world with a small camera.
+make_mini_world() {
+  local sgdrive=$1 seed=$2 out=$3
+  cat > "$out.json" <<JSON
+{
+  "name": "mini", "seed": $seed,
+  "splits": {"train": {"towns": 1, "logs_per_town": 1}, "test": {"towns": 1, "logs_per_town": 1}},
+  "simulation": {"duration_s": 12},
+  "sensors": {"cameras": [{"name": "cam_f0", "width": 96, "height": 54}]}
+}
+JSON
+  SGDRIVE_QUIET=1 "$sgdrive" generate --preset "$out.json" --out "$out" --threads 2 >/dev/null
+}
