@@ -53,10 +53,28 @@ sgdrive_library(sgdrive_world world sgdrive_scene)
 sgdrive_library(sgdrive_metrics metrics sgdrive_scene)
 sgdrive_library(sgdrive_agents agents sgdrive_metrics)
 sgdrive_library(sgdrive_report report sgdrive_scene PkgConfig::CAIRO)
+# Text side of the VLM (tokenizer, prompt template): torch-free, so `sgdrive tokenize` and its tests
+# build fast.
+find_package(ICU REQUIRED COMPONENTS uc)
+pkg_check_modules(PCRE2 REQUIRED IMPORTED_TARGET libpcre2-8)
+sgdrive_library(sgdrive_text text sgdrive_common PkgConfig::PCRE2 ICU::uc)
+
+# Torch targets. Every translation unit of a torch target starts with one precompiled header
+# (src/model/torch_pch.h): it halves the ~17 s a file including torch/torch.h costs. The header is
+# compiled once, for sgdrive_model, and every other torch target reuses it (sgdrive_torch_target).
+# The PCH costs a torch-free file more than it saves, so the CLI stays torch-free: its commands
+# call torch work through plain-C++ headers of model/ and train/.
+find_package(Torch REQUIRED)
+sgdrive_library(sgdrive_model model sgdrive_text sgdrive_common ${TORCH_LIBRARIES})
+target_precompile_headers(sgdrive_model PRIVATE ${CMAKE_SOURCE_DIR}/src/model/torch_pch.h)
+function(sgdrive_torch_target name)
+  target_link_libraries(${name} PRIVATE ${TORCH_LIBRARIES})
+  target_precompile_headers(${name} REUSE_FROM sgdrive_model)
+endfunction()
 
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/cli/*.cpp)
 add_executable(sgdrive ${cli_srcs})
-target_link_libraries(sgdrive PRIVATE sgdrive_world sgdrive_agents sgdrive_report CLI11::CLI11)
+target_link_libraries(sgdrive PRIVATE sgdrive_world sgdrive_agents sgdrive_report sgdrive_model CLI11::CLI11)
 
 option(SGDRIVE_TESTS "Build the tests" ON)
 if(SGDRIVE_TESTS)
@@ -80,6 +98,13 @@ if(SGDRIVE_TESTS)
   sgdrive_tests(metrics sgdrive_metrics sgdrive_world)
   sgdrive_tests(agents sgdrive_agents sgdrive_world)
   sgdrive_tests(report sgdrive_report)
+  sgdrive_tests(text sgdrive_text)
+  foreach(dir vlm vlm_io)  # the network; its checkpoint files and image preprocessing
+    sgdrive_tests(${dir} sgdrive_model)
+    if(TARGET test_${dir})
+      sgdrive_torch_target(test_${dir})
+    endif()
+  endforeach()
   # The command line, end to end (bad input gives one clear error, generate → info → viz).
   file(GLOB cli_tests CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/cli/*.sh)
   foreach(t ${cli_tests})

@@ -1,0 +1,2 @@
+#include "model/torch_pch.h"
+int sgdrive_tmp_probe() { return (int)torch::ones({2}).sum().item<float>(); }
