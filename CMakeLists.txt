@@ -53,6 +53,8 @@ sgdrive_library(sgdrive_world world sgdrive_scene)
 sgdrive_library(sgdrive_metrics metrics sgdrive_scene)
 sgdrive_library(sgdrive_agents agents sgdrive_metrics)
 sgdrive_library(sgdrive_report report sgdrive_scene PkgConfig::CAIRO)
+# Model inputs and training targets from a Scene (sgdrive.md §2, §6): torch-free.
+sgdrive_library(sgdrive_features features sgdrive_scene)
 # Text side of the VLM (tokenizer, prompt template): torch-free, so `sgdrive tokenize` and its tests
 # build fast.
 find_package(ICU REQUIRED COMPONENTS uc)
@@ -98,6 +100,7 @@ if(SGDRIVE_TESTS)
   sgdrive_tests(metrics sgdrive_metrics sgdrive_world)
   sgdrive_tests(agents sgdrive_agents sgdrive_world)
   sgdrive_tests(report sgdrive_report)
+  sgdrive_tests(features sgdrive_features sgdrive_world)
   sgdrive_tests(text sgdrive_text)
   foreach(dir vlm vlm_io)  # the network; its checkpoint files and image preprocessing
     sgdrive_tests(${dir} sgdrive_model)
