@@ -1,8 +1,10 @@
-// sgdrive evaluate: agent × split -> one CSV row per scene with NAVSIM's columns and the summary
-// (navsim.md §2, §7): the benchmark number is the mean of the per-scene scores.
+// sgdrive evaluate: agent × split -> one CSV row per scene with NAVSIM's columns (v1.1 PDMS or
+// v2 EPDMS) and the summary (navsim.md §2, §6, §7): the benchmark number is the mean of the
+// per-scene scores.
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
@@ -12,6 +14,7 @@
 #include "common/error.h"
 #include "common/parallel.h"
 #include "common/progress.h"
+#include "metrics/epdms_scorer.h"
 #include "metrics/pdm_closed.h"
 #include "metrics/scorer.h"
 #include "scene/dataset.h"
@@ -29,37 +32,61 @@ struct EvaluateRequest {
 };
 
 // NAVSIM v1.1's score columns, in its order (§7), after token and valid.
-const std::vector<std::string> kScoreColumns = {
-    "no_at_fault_collisions",         "drivable_area_compliance", "driving_direction_compliance",
-    "ego_progress",                   "time_to_collision_within_bound",
-    "comfort",                        "score"};
+const std::vector<std::string> kPdmsColumns = {
+    "no_at_fault_collisions", "drivable_area_compliance", "driving_direction_compliance", "ego_progress",
+    "time_to_collision_within_bound", "comfort", "score"};
+
+// NAVSIM v2's (PDMResults fields, then the runner's two_frame_extended_comfort and score, §6).
+const std::vector<std::string> kEpdmsColumns = {
+    "no_at_fault_collisions", "drivable_area_compliance", "driving_direction_compliance", "traffic_light_compliance",
+    "ego_progress", "time_to_collision_within_bound", "lane_keeping", "history_comfort",
+    "two_frame_extended_comfort", "pdm_score", "score"};
 
 struct SceneRow {
   std::string token;
   bool valid = false;
-  std::vector<double> values;        // kScoreColumns, empty when not valid
+  std::vector<double> values;        // the metric's columns, empty when not valid; NaN = empty cell
   bool reference_available = false;  // EP normalised against PDM-Closed (else its ≤ 5 m branch)
   std::string error;                 // why the scene is not valid
+  // EPDMS: what EC needs once every frame is scored.
+  std::string log_name;
+  int64_t timestamp_us = 0;
+  EpdmsProposal epdms;
 };
 
-std::vector<double> score_values(const ProposalScore& p) {
+std::vector<double> pdms_values(const ProposalScore& p) {
   const PdmSubScores& s = p.sub;
   return {s.no_collision,  s.drivable_area,       s.driving_direction, s.ego_progress,
           s.time_to_collision, s.comfort, p.score};
 }
 
+std::vector<double> epdms_values(const EpdmsProposal& p) {
+  const EpdmsSubScores& s = p.sub;
+  return {s.no_collision, s.drivable_area,  s.driving_direction, s.traffic_light,    s.ego_progress, s.time_to_collision,
+          s.lane_keeping, s.history_comfort, s.extended_comfort, p.pdm_score, p.score};
+}
+
 // One scene, NAVSIM's loop (§2): metric cache -> agent -> score. A failing agent or scene makes
 // the row invalid (NAVSIM's valid = False) instead of stopping the whole evaluation.
-SceneRow evaluate_scene(const Dataset& data, const std::string& token, const Agent& agent) {
+SceneRow evaluate_scene(const Dataset& data, const std::string& token, const Agent& agent, bool epdms) {
   SceneRow row;
   row.token = token;
   try {
     const Scene scene = data.scene(token, agent.sensors());
-    MetricCache cache = build_metric_cache(scene, NavsimVersion::v1);
+    MetricCache cache = build_metric_cache(scene, epdms ? NavsimVersion::v2 : NavsimVersion::v1);
     add_pdm_closed_reference(scene, cache);  // the metric cache holds PDM-Closed's trajectory (§8)
-    const PdmResult result = score_proposals(cache, {plan_scene(agent, scene)});
-    row.values = score_values(result.proposals.at(0));
-    row.reference_available = result.reference_available;
+    const Trajectory trajectory = plan_scene(agent, scene);
+    if (epdms) {
+      EpdmsResult result = score_proposals_epdms(cache, {trajectory});
+      row.reference_available = result.reference_available;
+      row.epdms = std::move(result.proposals.at(0));
+      row.log_name = scene.metadata.log_name;
+      row.timestamp_us = scene.current().timestamp_us;
+    } else {
+      const PdmResult result = score_proposals(cache, {trajectory});
+      row.values = pdms_values(result.proposals.at(0));
+      row.reference_available = result.reference_available;
+    }
     row.valid = true;
   } catch (const Error& e) {
     row.error = e.what();
@@ -67,13 +94,32 @@ SceneRow evaluate_scene(const Dataset& data, const std::string& token, const Age
   return row;
 }
 
-std::string csv(const std::vector<SceneRow>& rows) {
+// EC couples consecutive frames of a log (§6), so it is filled in once every scene is scored, in
+// an order that does not depend on which thread scored what.
+void add_extended_comfort(std::vector<SceneRow>& rows) {
+  std::vector<ScoredFrame> frames;
+  std::vector<SceneRow*> valid_rows;
+  for (SceneRow& r : rows)
+    if (r.valid) {
+      frames.push_back({r.log_name, r.timestamp_us, &r.epdms.simulated});
+      valid_rows.push_back(&r);
+    }
+  const std::vector<double> ec = extended_comfort_per_frame(frames);
+  for (size_t i = 0; i < valid_rows.size(); ++i) {
+    set_extended_comfort(valid_rows[i]->epdms, ec[i]);
+    valid_rows[i]->values = epdms_values(valid_rows[i]->epdms);
+    valid_rows[i]->epdms.simulated.clear();
+  }
+}
+
+std::string csv(const std::vector<SceneRow>& rows, const std::vector<std::string>& columns) {
   std::string out = "token,valid";
-  for (const auto& c : kScoreColumns) out += "," + c;
+  for (const auto& c : columns) out += "," + c;
   out += ",pdm_reference\n";
   for (const SceneRow& r : rows) {
     out += fmt::format("{},{}", r.token, r.valid ? "True" : "False");
-    for (size_t c = 0; c < kScoreColumns.size(); ++c) out += r.valid ? fmt::format(",{}", r.values[c]) : ",";
+    for (size_t c = 0; c < columns.size(); ++c)
+      out += r.valid && !std::isnan(r.values[c]) ? fmt::format(",{}", r.values[c]) : ",";  // pandas writes NaN empty
     out += r.valid ? fmt::format(",{}\n", r.reference_available ? 1 : 0) : ",\n";
   }
   return out;
@@ -85,8 +131,11 @@ std::string summary_path(const std::string& csv_path) {
 }
 
 void run_evaluate(const EvaluateRequest& request) {
-  require(request.metric == "pdms", "--metric '{}': only 'pdms' (NAVSIM v1.1) is implemented", request.metric);
+  require(request.metric == "pdms" || request.metric == "epdms",
+          "--metric '{}': expected 'pdms' (NAVSIM v1.1) or 'epdms' (NAVSIM v2)", request.metric);
   require(std::filesystem::path(request.out).extension() == ".csv", "--out '{}': must end in .csv", request.out);
+  const bool epdms = request.metric == "epdms";
+  const std::vector<std::string>& columns = epdms ? kEpdmsColumns : kPdmsColumns;
   const std::unique_ptr<Agent> agent = make_simple_agent(request.agent);
   const Dataset data(request.data);
   const std::vector<std::string> tokens = data.scene_tokens(request.split);
@@ -95,13 +144,16 @@ void run_evaluate(const EvaluateRequest& request) {
   std::vector<SceneRow> rows(tokens.size());
   Progress progress("evaluate " + request.agent, tokens.size(), "scenes");
   parallel_for(tokens.size(), resolve_threads(request.threads), [&](size_t i) {
-    rows[i] = evaluate_scene(data, tokens[i], *agent);
+    rows[i] = evaluate_scene(data, tokens[i], *agent, epdms);
     progress.advance();
   });
   progress.finish();
+  if (epdms) add_extended_comfort(rows);
   const double seconds = progress.elapsed_seconds();
 
-  std::vector<double> sums(kScoreColumns.size(), 0);
+  // Column means skip invalid rows and NaN cells, as NAVSIM's mean(skipna=True).
+  std::vector<double> sums(columns.size(), 0);
+  std::vector<int> counts(columns.size(), 0);
   int valid = 0, without_reference = 0;
   for (const SceneRow& r : rows) {
     if (!r.valid) {
@@ -110,7 +162,11 @@ void run_evaluate(const EvaluateRequest& request) {
     }
     ++valid;
     without_reference += !r.reference_available;
-    for (size_t c = 0; c < sums.size(); ++c) sums[c] += r.values[c];
+    for (size_t c = 0; c < sums.size(); ++c)
+      if (!std::isnan(r.values[c])) {
+        sums[c] += r.values[c];
+        ++counts[c];
+      }
   }
   require(valid > 0, "{}: no scene of split '{}' could be scored (first error: {})", request.data,
           request.split, rows[0].error);
@@ -118,22 +174,27 @@ void run_evaluate(const EvaluateRequest& request) {
   nlohmann::json summary = {{"data", request.data},   {"split", request.split}, {"agent", request.agent},
                             {"metric", request.metric}, {"scenes", rows.size()},  {"valid", valid},
                             {"seconds", seconds}};
-  fmt::print("\n{} on {} '{}': {} scenes, {} valid ({:.1f} scenes/s)\n", request.agent, request.data,
-             request.split, rows.size(), valid, rows.size() / std::max(seconds, 1e-9));
+  fmt::print("\n{} on {} '{}' ({}): {} scenes, {} valid ({:.1f} scenes/s)\n", request.agent, request.data,
+             request.split, request.metric, rows.size(), valid, rows.size() / std::max(seconds, 1e-9));
   for (size_t c = 0; c < sums.size(); ++c) {
-    const double mean = sums[c] / valid;  // invalid rows are skipped, as NAVSIM's mean(skipna)
-    summary["mean"][kScoreColumns[c]] = mean;
-    fmt::print("  {:<32} {:.4f}\n", kScoreColumns[c], mean);
+    if (counts[c] == 0) {
+      summary["mean"][columns[c]] = nullptr;
+      fmt::print("  {:<32} -\n", columns[c]);
+      continue;
+    }
+    const double mean = sums[c] / counts[c];
+    summary["mean"][columns[c]] = mean;
+    fmt::print("  {:<32} {:.4f}\n", columns[c], mean);
   }
   if (without_reference > 0) {
     const std::string warning = fmt::format(
-        "{} of {} scenes have no PDM-Closed reference: their EP uses the 'best progress <= 5 m' branch "
-        "(EP = 1 unless NC*DAC = 0), so EP and score are not comparable with NAVSIM's", without_reference, valid);
+        "{} of {} scenes have no PDM-Closed reference: their EP uses the 'best progress <= 5 m' branch, "
+        "so EP and score are not comparable with NAVSIM's", without_reference, valid);
     spdlog::warn("{}", warning);
     summary["warnings"].push_back(warning);
   }
   summary["scenes_without_reference"] = without_reference;
-  write_file_atomic(request.out, csv(rows));
+  write_file_atomic(request.out, csv(rows, columns));
   write_file_atomic(summary_path(request.out), summary.dump(2) + "\n");
   fmt::print("wrote {} and {}\n", request.out, summary_path(request.out));
 }
@@ -147,7 +208,7 @@ void add_evaluate(CLI::App& app) {
   cmd->add_option("--data", request->data, "Data set file")->required();
   cmd->add_option("--split", request->split, "Split to evaluate")->capture_default_str();
   cmd->add_option("--agent", request->agent, "human | constant_velocity")->required();
-  cmd->add_option("--metric", request->metric, "pdms (NAVSIM v1.1)")->capture_default_str();
+  cmd->add_option("--metric", request->metric, "pdms (NAVSIM v1.1) | epdms (NAVSIM v2)")->capture_default_str();
   cmd->add_option("--out", request->out, "Per-scene CSV (the summary goes to the .json beside it)")->required();
   cmd->add_option("--threads", request->threads, "Worker threads (0 = all cores)")
       ->check(CLI::Range(0, 1024))

@@ -76,15 +76,17 @@ double time_to_collision_within_bound(const std::vector<EgoState>& states,
   check_sizes(states, geometry, cache, "TTC");
   constexpr double kMovingSpeed = 0.005;      // m/s: below it no contact counts (§5 TTC)
   constexpr int kProjectionSteps[] = {0, 3, 6, 9};  // 0, 0.3, 0.6, 0.9 s
+  constexpr size_t kLastProjection = 9;
+  // NAVSIM evaluates num_poses - 9 + 1 steps when its observation ends at the horizon (v2: 0..31).
+  const size_t evaluated = std::min(states.size(), cache.observation.steps.size() - kLastProjection);
   std::set<std::string> ignored;  // TTC's own ignore list, separate from NC's
-  for (size_t t = 0; t < states.size(); ++t) {
+  for (size_t t = 0; t < evaluated; ++t) {
     const PdmStep& step = geometry.steps[t];
     double s = speed(states[t]);
     if (s < kMovingSpeed) continue;
     bool off_single_lane = step.multiple_lanes || step.non_drivable || step.in_intersection;
     for (int f : kProjectionSteps) {
       size_t index = t + f;
-      if (index >= cache.observation.steps.size()) continue;  // v2's 41 maps end earlier
       Vec2 shift = step.rear_axle.forward() * (s * Observation::kStepS * f);
       Ring projected;
       for (Vec2 corner : step.corners) projected.push_back(corner + shift);
@@ -102,6 +104,18 @@ double time_to_collision_within_bound(const std::vector<EgoState>& states,
         ignored.insert(token);
       }
     }
+  }
+  return 1;
+}
+
+double traffic_light_compliance(const PdmGeometry& geometry, const MetricCache& cache) {
+  require(cache.observation.steps.size() >= geometry.steps.size(),
+          "TLC: metric cache '{}' has {} observation steps for {} states", cache.token,
+          cache.observation.steps.size(), geometry.steps.size());
+  for (size_t t = 0; t < geometry.steps.size(); ++t) {
+    const OccupancyMap& occupancy = cache.observation.steps[t];
+    for (size_t entry : occupancy.intersecting(geometry.steps[t].footprint))
+      if (occupancy.is_red_light(entry)) return 0;
   }
   return 1;
 }

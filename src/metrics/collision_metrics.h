@@ -16,8 +16,13 @@ double no_at_fault_collisions(const std::vector<EgoState>& states, const PdmGeom
                               const MetricCache& cache);
 
 // {0, 1}: 0 when the footprint projected 0, 0.3, 0.6 or 0.9 s ahead at constant speed meets a
-// track ahead (or, off a single lane or in an intersection, one not behind).
+// track ahead (or, off a single lane or in an intersection, one not behind). Only steps t whose
+// 0.9 s projection has an observation map are evaluated: all 41 with v1's 51 maps, t = 0..31 with
+// v2's 41 (§6 TTC).
 double time_to_collision_within_bound(const std::vector<EgoState>& states,
                                       const PdmGeometry& geometry, const MetricCache& cache);
+
+// NAVSIM v2 TLC (§6): {0, 1}, 0 when the footprint touches a red-light polygon at any step.
+double traffic_light_compliance(const PdmGeometry& geometry, const MetricCache& cache);
 
 }  // namespace sgdrive

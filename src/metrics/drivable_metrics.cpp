@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "common/error.h"
+
 namespace sgdrive {
 
 double drivable_area_compliance(const PdmGeometry& geometry) {
@@ -10,15 +12,17 @@ double drivable_area_compliance(const PdmGeometry& geometry) {
   return left_area ? 0 : 1;
 }
 
-double driving_direction_compliance(const PdmGeometry& geometry) {
+double driving_direction_compliance(const PdmGeometry& geometry, NavsimVersion version) {
   // navsim.md §5 DDC: a window of 11 step lengths (1 s at 0.1 s, the first step's length being 0)
   // counted where ONCOMING; thresholds 2 m and 6 m on the largest window sum.
   constexpr size_t kWindow = 11;
   constexpr double kCompliantM = 2, kViolationM = 6;
   const std::vector<PdmStep>& steps = geometry.steps;
   std::vector<double> oncoming_length(steps.size(), 0);
+  const bool mask_intersections = version == NavsimVersion::v2;
   for (size_t t = 1; t < steps.size(); ++t)
-    if (steps[t].oncoming) oncoming_length[t] = distance(steps[t].center, steps[t - 1].center);
+    if (steps[t].oncoming && !(mask_intersections && steps[t].center_in_intersection))
+      oncoming_length[t] = distance(steps[t].center, steps[t - 1].center);
   double most = 0;
   for (size_t t = 0; t < steps.size(); ++t) {
     size_t first = t + 1 >= kWindow ? t + 1 - kWindow : 0;
@@ -28,6 +32,20 @@ double driving_direction_compliance(const PdmGeometry& geometry) {
   }
   if (most < kCompliantM) return 1;
   return most < kViolationM ? 0.5 : 0;
+}
+
+double lane_keeping(const PdmGeometry& geometry, const Polyline& centerline) {
+  // §6 LK: lane_keeping_deviation_limit 0.5 m over ceil(2.0 s / 0.1 s) = 20 consecutive steps.
+  constexpr double kDeviationLimitM = 0.5;
+  constexpr int kStepsRequired = 20;
+  require(centerline.size() >= 2, "lane keeping: centerline has {} points, need 2", centerline.size());
+  int consecutive = 0;
+  for (const PdmStep& step : geometry.steps) {
+    if (step.center_in_intersection) continue;
+    consecutive = centerline.project(step.center).distance > kDeviationLimitM ? consecutive + 1 : 0;
+    if (consecutive >= kStepsRequired) return 0;
+  }
+  return 1;
 }
 
 }  // namespace sgdrive

@@ -9,6 +9,15 @@ namespace {
 constexpr double kDrivableAreaRadius = 100;  // navsim.md §8: the ±100 m square
 }
 
+EgoState logged_ego_state(const EgoStatus& ego, int64_t time_us) {
+  EgoState s;
+  s.x = ego.pose.x, s.y = ego.pose.y, s.heading = ego.pose.heading;
+  s.vx = ego.velocity.x, s.vy = ego.velocity.y;
+  s.ax = ego.acceleration.x, s.ay = ego.acceleration.y;
+  s.time_us = time_us;
+  return s;
+}
+
 MetricCache build_metric_cache(const Scene& scene, NavsimVersion version) {
   require(scene.map != nullptr, "scene {}: the metric cache needs the scene's map", scene.metadata.token);
   // v2's 4 + 8 frame scenes suffice: the observation needs 0..4 s, the human trajectory 8 poses.
@@ -17,6 +26,7 @@ MetricCache build_metric_cache(const Scene& scene, NavsimVersion version) {
   const Frame& current = scene.current();
   const Map& map = *scene.map;
   MetricCache cache{current.token,
+                    scene.metadata.log_name,
                     version,
                     current.ego,
                     current.timestamp_us,
@@ -25,6 +35,10 @@ MetricCache build_metric_cache(const Scene& scene, NavsimVersion version) {
                     route_lane_ids(map, current.roadblock_ids),
                     route_centerline(map, current.roadblock_ids, current.ego.pose),
                     scene.future_trajectory(8)};
+  for (int k = 0; k <= Scene::kCurrentFrame; ++k)
+    cache.past_human_states.push_back(logged_ego_state(scene.frames[k].ego, scene.frames[k].timestamp_us));
+  if (version == NavsimVersion::v2)
+    remove_initial_overlaps(cache.observation, ego_vehicle::footprint(current.ego.pose));
   return cache;
 }
 

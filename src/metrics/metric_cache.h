@@ -15,6 +15,7 @@ namespace sgdrive {
 
 struct MetricCache {
   std::string token;
+  std::string log_name;
   NavsimVersion version = NavsimVersion::v1;
   // Current ego state (§8): rear-axle pose, vehicle-frame velocity and acceleration; steering 0.
   EgoStatus ego;
@@ -24,11 +25,18 @@ struct MetricCache {
   RouteLaneIds route_lanes;        // of the uncorrected route; PDM-Closed's correction comes with §9
   Polyline centerline;             // route_centerline (navsim.md §9)
   Trajectory human_trajectory;     // 8 logged poses at 0.5 s in the current ego frame
+  // v2 `past_human_trajectory` (§8): the logged ego states of the 4 history frames (−1.5 … 0 s)
+  // with their time stamps; history comfort (§6 HC) prepends them. Empty: HC = 1.
+  std::vector<EgoState> past_human_states;
   // PDM-Closed's reference trajectory (§9): 51 states at 0.1 s (x, y, heading; velocities zero),
   // filled by pdm_closed.h at caching time; empty until then. EP normalises against it (§5).
   std::vector<EgoState> reference_trajectory;
 };
 
+// v2 also removes the objects overlapping the initial ego box from the observation (§6).
 MetricCache build_metric_cache(const Scene& scene, NavsimVersion version);
+
+// A logged ego status as a scorer state stamped `time_us` (§8: steering and yaw terms zero).
+EgoState logged_ego_state(const EgoStatus& ego, int64_t time_us);
 
 }  // namespace sgdrive

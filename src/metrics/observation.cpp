@@ -160,4 +160,19 @@ Observation build_observation(const Scene& scene, NavsimVersion version) {
   return observation;
 }
 
+void remove_initial_overlaps(Observation& observation, const OrientedBox& initial_ego_box) {
+  if (observation.steps.empty()) return;
+  const OccupancyMap& first = observation.steps.front();
+  std::unordered_set<std::string> removed;
+  for (size_t i : first.intersecting(Geometry::from_box(initial_ego_box)))
+    if (!first.is_red_light(i)) removed.insert(first.token(i));
+  if (removed.empty()) return;
+  for (OccupancyMap& step : observation.steps) {
+    std::vector<WorldObject> kept;
+    for (const WorldObject& o : step.objects())
+      if (!removed.count(o.token)) kept.push_back(o);
+    step = OccupancyMap(std::move(kept), step.red_lights());
+  }
+}
+
 }  // namespace sgdrive

@@ -74,4 +74,8 @@ int observation_steps(NavsimVersion version);
 // is red, each 2 Hz status held for 5 steps.
 Observation build_observation(const Scene& scene, NavsimVersion version);
 
+// NAVSIM v2's log-replay policy (navsim.md §6): every object whose box at step 0 intersects the
+// initial ego footprint (touching counts) is removed from all steps; red lights stay.
+void remove_initial_overlaps(Observation& observation, const OrientedBox& initial_ego_box);
+
 }  // namespace sgdrive

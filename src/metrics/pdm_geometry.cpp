@@ -59,6 +59,7 @@ PdmStep pdm_step(const EgoState& state, const MetricCache& cache) {
   step.non_drivable = off_drivable_area(step.corners, area);
   step.oncoming = on_oncoming_lane(step.center, cache);
   step.in_intersection = area.in_layer(step.rear_axle.position(), DrivableLayer::intersection);
+  step.center_in_intersection = area.in_layer(step.center, DrivableLayer::intersection);
   return step;
 }
 

@@ -20,7 +20,8 @@ struct PdmStep {
   bool multiple_lanes = false;
   bool non_drivable = false;
   bool oncoming = false;
-  bool in_intersection = false;  // of the rear axle
+  bool in_intersection = false;         // of the rear axle (TTC, §5)
+  bool center_in_intersection = false;  // of the box centre (v2 DDC and LK, §6)
 };
 
 struct PdmGeometry {

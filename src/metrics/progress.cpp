@@ -40,4 +40,11 @@ double ego_progress_score(double agent_masked, double reference_masked, double a
   return agent_multiplier != 0 ? 1.0 : 0.0;
 }
 
+double ego_progress_score_v2(double agent_raw, double best_masked) {
+  require(std::isfinite(agent_raw) && std::isfinite(best_masked) && agent_raw >= 0 && best_masked >= 0,
+          "ego progress: progress must be finite and non-negative ({}, {})", agent_raw, best_masked);
+  if (best_masked > kMinProgressForRatio) return std::clamp(agent_raw / best_masked, 0.0, 1.0);
+  return 1;
+}
+
 }  // namespace sgdrive

@@ -23,4 +23,8 @@ double masked_progress(double raw, double no_collision, double drivable_area);
 // EP from the masked progress of the agent and of PDM-Closed's reference, and the agent's NC·DAC.
 double ego_progress_score(double agent_masked, double reference_masked, double agent_multiplier);
 
+// v2 EP (§6): clip(agent_raw / best, 0, 1) if best > 5 m, else 1 — the numerator is the agent's
+// unmasked progress; best = max over the scored batch of raw · NC·DAC·DDC·TLC.
+double ego_progress_score_v2(double agent_raw, double best_masked);
+
 }  // namespace sgdrive

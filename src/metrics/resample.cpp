@@ -42,7 +42,7 @@ bool is_finite(const EgoState& s) {
 
 }  // namespace
 
-std::vector<EgoState> interpolate_states(const std::vector<EgoState>& knots, int64_t t0_us) {
+std::vector<EgoState> interpolate_states_at(const std::vector<EgoState>& knots, const std::vector<int64_t>& times_us) {
   require(knots.size() >= 2, "trajectory interpolation needs at least 2 states, got {}",
           knots.size());
   std::vector<double> times, headings;
@@ -55,10 +55,9 @@ std::vector<EgoState> interpolate_states(const std::vector<EgoState>& knots, int
   }
   std::vector<double> unwrapped = unwrap(headings);
 
-  std::vector<EgoState> samples(kNumSimulationStates);
-  for (int j = 0; j < kNumSimulationStates; ++j) {
-    int64_t t_us = std::clamp(offset_time_us(j * kSimulationInterval_s, t0_us),
-                              knots.front().time_us, knots.back().time_us);
+  std::vector<EgoState> samples(times_us.size());
+  for (size_t j = 0; j < times_us.size(); ++j) {
+    int64_t t_us = std::clamp(times_us[j], knots.front().time_us, knots.back().time_us);
     double t = static_cast<double>(t_us);
     // scipy's searchsorted(side="left") clipped to [1, n-1]: an exact knot time takes the segment
     // ending at that knot.
@@ -79,6 +78,12 @@ std::vector<EgoState> interpolate_states(const std::vector<EgoState>& knots, int
     s.time_us = t_us;
   }
   return samples;
+}
+
+std::vector<EgoState> interpolate_states(const std::vector<EgoState>& knots, int64_t t0_us) {
+  std::vector<int64_t> times_us;
+  for (int j = 0; j < kNumSimulationStates; ++j) times_us.push_back(offset_time_us(j * kSimulationInterval_s, t0_us));
+  return interpolate_states_at(knots, times_us);
 }
 
 std::vector<EgoState> resample_trajectory(const EgoState& current, int64_t t0_us,

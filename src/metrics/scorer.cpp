@@ -15,16 +15,6 @@
 namespace sgdrive {
 namespace {
 
-// The cached current ego state as the simulation's first state (§8: steering 0).
-EgoState current_state(const MetricCache& cache) {
-  EgoState s;
-  s.x = cache.ego.pose.x, s.y = cache.ego.pose.y, s.heading = cache.ego.pose.heading;
-  s.vx = cache.ego.velocity.x, s.vy = cache.ego.velocity.y;
-  s.ax = cache.ego.acceleration.x, s.ay = cache.ego.acceleration.y;
-  s.time_us = cache.timestamp_us;
-  return s;
-}
-
 // Every sub-score but EP, which needs the other proposal's progress, plus the raw progress.
 struct Evaluated {
   PdmSubScores sub;
@@ -80,7 +70,7 @@ PdmResult score_proposals(const MetricCache& cache, const std::vector<Trajectory
   PdmResult result;
   result.token = cache.token;
   try {
-    const EgoState current = current_state(cache);
+    const EgoState current = logged_ego_state(cache.ego, cache.timestamp_us);
     std::vector<Evaluated> agents(agent_trajectories.size());
     parallel_for(agents.size(), threads, [&](size_t i) {
       agents[i] = evaluate(simulate_submission(current, cache.timestamp_us, agent_trajectories[i]), cache);

@@ -253,6 +253,33 @@ TEST(Observation, RedLightsOfOnRouteConnectorsOnly) {
   EXPECT_TRUE(build_observation(scene, NavsimVersion::v1).steps[0].red_lights().empty());
 }
 
+TEST(Observation, V2RemovesObjectsOverlappingTheInitialEgoBox) {
+  // The parked ego's box spans x -1.127..4.049, y ±1.1485. "overlap" (x 0..4 at t = 0) leaves
+  // later; "later" reaches the ego only at 1 s; "touching" ends exactly at the rear bumper.
+  Scene scene = parked_scene(small_map());
+  for (int k = 0; k < 9; ++k) {
+    future(scene, k).annotations = {annotation("overlap", AgentClass::vehicle, 2 + 10 * k, 0, 0),
+                                    annotation("later", AgentClass::vehicle, 30 - 15 * std::min(k, 2), 0, 0),
+                                    annotation("touching", AgentClass::barrier, -3.127, 0, 0)};
+  }
+  Observation v2 = build_observation(scene, NavsimVersion::v2);
+  remove_initial_overlaps(v2, ego_vehicle::footprint(scene.current().ego.pose));
+  for (const OccupancyMap& step : v2.steps) {
+    EXPECT_EQ(find(step, "overlap"), nullptr);
+    EXPECT_NE(find(step, "later"), nullptr);
+    EXPECT_EQ(find(step, "touching"), nullptr);  // intersects includes touching (§12)
+  }
+  // build_metric_cache applies it for v2 only.
+  MetricCache v1_cache = build_metric_cache(scene, NavsimVersion::v1);
+  MetricCache v2_cache = build_metric_cache(scene, NavsimVersion::v2);
+  EXPECT_NE(find(v1_cache.observation.steps[20], "overlap"), nullptr);
+  EXPECT_EQ(find(v2_cache.observation.steps[20], "overlap"), nullptr);
+  EXPECT_NE(find(v2_cache.observation.steps[20], "later"), nullptr);
+  ASSERT_EQ(v2_cache.past_human_states.size(), 4u);
+  EXPECT_EQ(v2_cache.past_human_states[0].time_us, 0);
+  EXPECT_EQ(v2_cache.past_human_states[3].time_us, 1'500'000);
+}
+
 TEST(Observation, RejectsShortScenes) {
   Scene scene = parked_scene(small_map());
   scene.frames.resize(Scene::kCurrentFrame + 9);  // enough for v2 (0..4 s), not for v1

@@ -40,10 +40,11 @@ inline WorldObject object(const std::string& token, AgentClass cls, Vec2 center,
   return o;
 }
 
-// The road's metric cache with a v1 observation (51 steps) of `objects` and, at every step,
-// `red_lights`.
+// The road's metric cache with an observation of `objects` (51 steps for v1, 41 for v2) and, at
+// every step, `red_lights`.
 inline MetricCache road_cache(const std::vector<WorldObject>& objects,
-                              const std::vector<OccupancyMap::RedLight>& red_lights = {}) {
+                              const std::vector<OccupancyMap::RedLight>& red_lights = {},
+                              NavsimVersion version = NavsimVersion::v1) {
   Map map;
   map.name = "pdm_test_road";
   map.lanes = {lane(11, 10, 1, -4, 0, true), lane(12, 10, 0, 0, 4, true), lane(21, 20, 0, 4, 8, false)};
@@ -58,9 +59,10 @@ inline MetricCache road_cache(const std::vector<WorldObject>& objects,
 
   MetricCache cache;
   cache.token = "pdm_test_road";
+  cache.version = version;
   cache.drivable_area = DrivableAreaMap(map, {50, 2}, 300);
   cache.route_lanes.lanes = {{11, false}, {12, false}};
-  for (int step = 0; step < observation_steps(NavsimVersion::v1); ++step) {
+  for (int step = 0; step < observation_steps(version); ++step) {
     std::vector<WorldObject> at_step = objects;
     for (WorldObject& o : at_step) {
       Vec2 moved = o.box.center.position() + o.velocity * (Observation::kStepS * step);

@@ -1,0 +1,154 @@
+#include "metrics/epdms_scorer.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+#include "common/error.h"
+#include "common/parallel.h"
+#include "metrics/collision_metrics.h"
+#include "metrics/comfort.h"
+#include "metrics/drivable_metrics.h"
+#include "metrics/pdm_geometry.h"
+#include "metrics/progress.h"
+#include "metrics/resample.h"
+#include "metrics/scorer.h"
+#include "metrics/simulate.h"
+
+namespace sgdrive {
+namespace {
+
+// Every sub-score but EP, which needs the batch's best progress, plus what EP needs.
+struct Evaluated {
+  EpdmsSubScores sub;
+  double raw_progress = 0;
+  std::vector<EgoState> simulated;
+};
+
+Evaluated evaluate(std::vector<EgoState> states, const MetricCache& cache, const std::vector<EgoState>& past) {
+  const PdmGeometry geometry = pdm_geometry(states, cache);
+  Evaluated e;
+  e.sub.no_collision = no_at_fault_collisions(states, geometry, cache);
+  e.sub.drivable_area = drivable_area_compliance(geometry);
+  e.sub.driving_direction = driving_direction_compliance(geometry, NavsimVersion::v2);
+  e.sub.traffic_light = traffic_light_compliance(geometry, cache);
+  e.sub.time_to_collision = time_to_collision_within_bound(states, geometry, cache);
+  e.sub.lane_keeping = lane_keeping(geometry, cache.centerline);
+  e.sub.history_comfort = history_comfort_checks(past, states).score;
+  e.raw_progress = raw_progress(states, cache.centerline);
+  e.simulated = std::move(states);
+  return e;
+}
+
+double masked(const Evaluated& e) { return e.raw_progress * epdms_multiplier(e.sub); }
+
+EpdmsProposal finish(Evaluated e, double best_masked) {
+  EpdmsProposal p;
+  p.sub = e.sub;
+  p.sub.ego_progress = ego_progress_score_v2(e.raw_progress, best_masked);
+  p.simulated = std::move(e.simulated);
+  return p;
+}
+
+void update_scores(EpdmsProposal& p) {
+  p.pdm_score = epdms_pdm_score(p.sub);
+  p.score = epdms_score(p.sub);
+}
+
+// §6 human filter: a sub-score the human fails completely (exactly 0) is not held against the
+// agent; a human 0.5 does not trigger it; EC is never filtered.
+void apply_human_filter(const EpdmsSubScores& human, EpdmsSubScores& agent) {
+  auto filter = [](double human_value, double& agent_value) {
+    if (human_value == 0) agent_value = 1;
+  };
+  filter(human.no_collision, agent.no_collision);
+  filter(human.drivable_area, agent.drivable_area);
+  filter(human.driving_direction, agent.driving_direction);
+  filter(human.traffic_light, agent.traffic_light);
+  filter(human.ego_progress, agent.ego_progress);
+  filter(human.time_to_collision, agent.time_to_collision);
+  filter(human.lane_keeping, agent.lane_keeping);
+  filter(human.history_comfort, agent.history_comfort);
+}
+
+// The logged human future scored alone (§6): no PDM-Closed in its batch, so EP normalises by its
+// own masked progress; no history, so HC = 1.
+EpdmsSubScores human_scores(const MetricCache& cache, const EgoState& current) {
+  Evaluated human = evaluate(simulate_submission(current, cache.timestamp_us, cache.human_trajectory), cache, {});
+  const double best = masked(human);
+  return finish(std::move(human), best).sub;
+}
+
+constexpr int64_t kMaxFrameGapUs = 550000;  // §6 EC: start times at most 0.55 s apart
+
+}  // namespace
+
+EpdmsResult score_proposals_epdms(const MetricCache& cache, const std::vector<Trajectory>& agent_trajectories,
+                                  int threads, bool human_penalty_filter) {
+  for (const Trajectory& t : agent_trajectories) check_trajectory(t, cache.token);
+  require(cache.version == NavsimVersion::v2, "scene {}: EPDMS needs a v2 metric cache (navsim.md §12)", cache.token);
+  EpdmsResult result;
+  result.token = cache.token;
+  try {
+    const EgoState current = logged_ego_state(cache.ego, cache.timestamp_us);
+    std::vector<Evaluated> agents(agent_trajectories.size());
+    parallel_for(agents.size(), threads, [&](size_t i) {
+      agents[i] = evaluate(simulate_submission(current, cache.timestamp_us, agent_trajectories[i]), cache,
+                           cache.past_human_states);
+    });
+
+    double reference_masked = 0;
+    result.reference_available = !cache.reference_trajectory.empty();
+    if (result.reference_available) {
+      Evaluated reference = evaluate(
+          simulate_trajectory(current, interpolate_states(cache.reference_trajectory, cache.timestamp_us)), cache,
+          cache.past_human_states);
+      reference_masked = masked(reference);
+      result.reference = finish(std::move(reference), reference_masked);
+      update_scores(result.reference);
+    }
+
+    result.human_filter_applied = human_penalty_filter && !cache.human_trajectory.poses.empty();
+    if (result.human_filter_applied) result.human = human_scores(cache, current);
+
+    for (Evaluated& e : agents) {
+      const double best = std::max(masked(e), reference_masked);
+      EpdmsProposal p = finish(std::move(e), best);
+      if (result.human_filter_applied) apply_human_filter(result.human, p.sub);
+      update_scores(p);
+      result.proposals.push_back(std::move(p));
+    }
+  } catch (const Error& e) {
+    fail("scene {}: {}", cache.token, e.what());
+  }
+  return result;
+}
+
+std::vector<double> extended_comfort_per_frame(const std::vector<ScoredFrame>& frames) {
+  std::vector<size_t> order(frames.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    if (frames[a].log_name != frames[b].log_name) return frames[a].log_name < frames[b].log_name;
+    if (frames[a].timestamp_us != frames[b].timestamp_us) return frames[a].timestamp_us < frames[b].timestamp_us;
+    return a < b;
+  });
+  std::vector<double> ec(frames.size(), std::numeric_limits<double>::quiet_NaN());
+  for (size_t k = 1; k < order.size(); ++k) {
+    const ScoredFrame& now = frames[order[k]];
+    const ScoredFrame& before = frames[order[k - 1]];
+    const int64_t gap = now.timestamp_us - before.timestamp_us;
+    if (now.log_name != before.log_name || gap <= 0 || gap > kMaxFrameGapUs) continue;
+    require(now.simulated && before.simulated, "extended comfort: frame of log {} has no simulated states",
+            now.log_name);
+    ec[order[k]] = extended_comfort(*now.simulated, *before.simulated, gap);
+  }
+  return ec;
+}
+
+void set_extended_comfort(EpdmsProposal& proposal, double extended_comfort) {
+  proposal.sub.extended_comfort = extended_comfort;
+  proposal.score = epdms_score(proposal.sub);
+}
+
+}  // namespace sgdrive
