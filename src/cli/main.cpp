@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   sgdrive::cli::add_evaluate(app);
   sgdrive::cli::add_generate(app);
   sgdrive::cli::add_info(app);
+  sgdrive::cli::add_tokenize(app);
   sgdrive::cli::add_viz(app);
   app.parse_complete_callback([&] { sgdrive::init_logging(verbose); });
   try {
