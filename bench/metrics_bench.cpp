@@ -1,8 +1,13 @@
 // Scorer throughput (issue 4: ≥ 100× NAVSIM's tens of ms per trajectory on one core, near-linear
 // over cores): metric cache build per scene, and trajectories scored per second in PDMS (v1.1)
-// and EPDMS (v2), 8 trajectories per scene as the RL stage scores them, 1 and 2 threads.
+// and EPDMS (v2) in batches of 8 (the RL stage's reward) and 64 trajectories of one scene, 1 and 2
+// threads, and the memory a cached scene holds.
 // Run: cmake --build build --target bench_metrics && build/bench_metrics
+// CPU times are the whole process's (all threads), so they stay meaningful on a loaded machine.
 #include <benchmark/benchmark.h>
+#include <unistd.h>
+
+#include <fstream>
 
 #include "metrics/epdms_scorer.h"
 #include "metrics/pdm_closed.h"
@@ -36,15 +41,23 @@ MetricCache cache_with_reference(NavsimVersion version) {
   return cache;
 }
 
-// 8 proposals around the logged future: the human's poses scaled by 0.7 ... 1.05 in x.
-std::vector<Trajectory> proposals() {
+// `count` proposals around the logged future: the human's poses scaled by 0.7 ... 1.05 in x.
+std::vector<Trajectory> proposals(int count) {
   std::vector<Trajectory> batch;
-  for (int i = 0; i < 8; ++i) {
+  for (int i = 0; i < count; ++i) {
     Trajectory t = scene().future_trajectory(8);
-    for (SE2& p : t.poses) p.x *= 0.7 + 0.05 * i;
+    for (SE2& p : t.poses) p.x *= 0.7 + 0.35 * i / std::max(1, count - 1);
     batch.push_back(t);
   }
   return batch;
+}
+
+// Resident set size in bytes (Linux /proc/self/statm, second field in pages).
+double resident_bytes() {
+  std::ifstream statm("/proc/self/statm");
+  double total_pages = 0, resident_pages = 0;
+  statm >> total_pages >> resident_pages;
+  return resident_pages * double(sysconf(_SC_PAGESIZE));
 }
 
 void BM_MetricCache(benchmark::State& state) {
@@ -52,23 +65,39 @@ void BM_MetricCache(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(cache_with_reference(version));
   state.SetLabel(version == NavsimVersion::v1 ? "v1 + PDM-Closed" : "v2 + PDM-Closed");
 }
-BENCHMARK(BM_MetricCache)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MetricCache)->Arg(1)->Arg(2)->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
+
+// Memory of cached scenes: RSS growth while holding 20 metric caches (v2, with the reference)
+// of the bench scene, scaled to 1000 scenes. (Caches hold GEOS geometries: not copyable.)
+void BM_MetricCacheMemory(benchmark::State& state) {
+  constexpr int kScenes = 20;
+  for (auto _ : state) {
+    const double before = resident_bytes();
+    std::vector<MetricCache> caches;
+    for (int i = 0; i < kScenes; ++i) caches.push_back(cache_with_reference(NavsimVersion::v2));
+    state.counters["MiB_per_1000_scenes"] = (resident_bytes() - before) / kScenes * 1000 / (1 << 20);
+  }
+}
+BENCHMARK(BM_MetricCacheMemory)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 void BM_ScorePdms(benchmark::State& state) {
   static const MetricCache cache = cache_with_reference(NavsimVersion::v1);
-  const std::vector<Trajectory> batch = proposals();
-  for (auto _ : state) benchmark::DoNotOptimize(score_proposals(cache, batch, int(state.range(0))));
+  const std::vector<Trajectory> batch = proposals(int(state.range(0)));
+  for (auto _ : state) benchmark::DoNotOptimize(score_proposals(cache, batch, int(state.range(1))));
   state.SetItemsProcessed(state.iterations() * int64_t(batch.size()));  // trajectories/s
 }
-BENCHMARK(BM_ScorePdms)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+// {batch size, threads}.
+BENCHMARK(BM_ScorePdms)->ArgsProduct({{8, 64}, {1, 2}})->MeasureProcessCPUTime()->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
 
 void BM_ScoreEpdms(benchmark::State& state) {
   static const MetricCache cache = cache_with_reference(NavsimVersion::v2);
-  const std::vector<Trajectory> batch = proposals();
-  for (auto _ : state) benchmark::DoNotOptimize(score_proposals_epdms(cache, batch, int(state.range(0))));
+  const std::vector<Trajectory> batch = proposals(int(state.range(0)));
+  for (auto _ : state) benchmark::DoNotOptimize(score_proposals_epdms(cache, batch, int(state.range(1))));
   state.SetItemsProcessed(state.iterations() * int64_t(batch.size()));
 }
-BENCHMARK(BM_ScoreEpdms)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ScoreEpdms)->ArgsProduct({{8, 64}, {1, 2}})->MeasureProcessCPUTime()->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace sgdrive

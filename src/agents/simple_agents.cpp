@@ -3,6 +3,8 @@
 #include <cmath>
 
 #include "common/error.h"
+#include "metrics/metric_cache.h"
+#include "metrics/pdm_closed.h"
 
 namespace sgdrive {
 
@@ -32,10 +34,33 @@ Trajectory ConstantVelocityAgent::plan(const AgentInput& input) const {
   return t;
 }
 
+Trajectory PdmClosedAgent::plan(const AgentInput& input) const {
+  fail("scene {}: PDM-Closed plans on the map and the true agents and needs the scene (privileged)",
+       input.token);
+}
+
+Trajectory PdmClosedAgent::plan_privileged(const Scene& scene) const {
+  // The reference does not depend on the version: PDM-Closed scores against its own forecast.
+  MetricCache cache = build_metric_cache(scene, NavsimVersion::v1);
+  add_pdm_closed_reference(scene, cache);
+  const std::vector<EgoState>& states = cache.reference_trajectory;
+  require(!states.empty(), "scene {}: PDM-Closed found no reference trajectory", scene.metadata.token);
+  const int stride = int(std::lround(kInterval_s / 0.1));  // the reference is at 0.1 s (§8)
+  const SE2& origin = scene.current().ego.pose;
+  Trajectory t;
+  t.interval_s = kInterval_s;
+  for (int k = 1; k <= kNumPoses; ++k) {
+    const EgoState& s = states.at(size_t(k * stride));
+    t.poses.push_back(origin.to_local(SE2(s.x, s.y, s.heading)));
+  }
+  return t;
+}
+
 std::unique_ptr<Agent> make_simple_agent(const std::string& name) {
   if (name == "human") return std::make_unique<HumanAgent>();
+  if (name == "pdm_closed") return std::make_unique<PdmClosedAgent>();
   if (name == "constant_velocity") return std::make_unique<ConstantVelocityAgent>();
-  fail("unknown agent '{}' (known: human, constant_velocity)", name);
+  fail("unknown agent '{}' (known: human, pdm_closed, constant_velocity)", name);
 }
 
 }  // namespace sgdrive

@@ -1,5 +1,5 @@
-// Reference agents without learning (navsim.md §10): the logged human trajectory (privileged) and
-// NAVSIM's constant-velocity agent.
+// Reference agents without learning (navsim.md §10): the logged human trajectory and PDM-Closed
+// (both privileged) and NAVSIM's constant-velocity agent.
 #pragma once
 
 #include <memory>
@@ -26,7 +26,19 @@ class ConstantVelocityAgent : public Agent {
   Trajectory plan(const AgentInput& input) const override;
 };
 
-// "human" or "constant_velocity"; anything else is an Error listing the known names.
+// NAVSIM's PDMClosedAgent (navsim.md §9): the metric cache's PDM-Closed reference trajectory,
+// sampled at its 0.5 s states (indices 5, 10, ..., 40 of 0.1 s) in the current ego frame.
+// Privileged: it reads the map (route centerline, drivable area) and the current annotations of
+// every object, which AgentInput does not carry. Its EP against itself is 1 by construction.
+class PdmClosedAgent : public Agent {
+ public:
+  std::string name() const override { return "pdm_closed"; }
+  bool privileged() const override { return true; }
+  Trajectory plan(const AgentInput& input) const override;  // Error: needs the scene
+  Trajectory plan_privileged(const Scene& scene) const override;
+};
+
+// "human", "pdm_closed" or "constant_velocity"; anything else is an Error listing the known names.
 std::unique_ptr<Agent> make_simple_agent(const std::string& name);
 
 }  // namespace sgdrive

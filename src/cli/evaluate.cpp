@@ -207,7 +207,7 @@ void add_evaluate(CLI::App& app) {
                                                  "columns and a summary JSON beside it");
   cmd->add_option("--data", request->data, "Data set file")->required();
   cmd->add_option("--split", request->split, "Split to evaluate")->capture_default_str();
-  cmd->add_option("--agent", request->agent, "human | constant_velocity")->required();
+  cmd->add_option("--agent", request->agent, "human | pdm_closed | constant_velocity")->required();
   cmd->add_option("--metric", request->metric, "pdms (NAVSIM v1.1) | epdms (NAVSIM v2)")->capture_default_str();
   cmd->add_option("--out", request->out, "Per-scene CSV (the summary goes to the .json beside it)")->required();
   cmd->add_option("--threads", request->threads, "Worker threads (0 = all cores)")

@@ -1,16 +1,59 @@
 #include "geometry/polyline.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include "common/error.h"
 
 namespace sgdrive {
+namespace {
+
+// Below this many segments a scan costs no more than descending the tree.
+constexpr size_t kMinSegmentsForTree = 16;
+constexpr uint32_t kSegmentsPerLeaf = 8;
+
+// Distance from p to an axis-aligned box (0 inside): a lower bound on the distance to any
+// segment inside it.
+double distance_to_box(const Bounds& b, Vec2 p) {
+  const double dx = std::max({b.min_x - p.x, 0.0, p.x - b.max_x});
+  const double dy = std::max({b.min_y - p.y, 0.0, p.y - b.max_y});
+  return std::hypot(dx, dy);
+}
+
+}  // namespace
 
 Polyline::Polyline(std::vector<Vec2> points) : points_(std::move(points)) {
   s_.resize(points_.size());
-  for (size_t i = 0; i < points_.size(); ++i)
+  bool finite = true;
+  for (size_t i = 0; i < points_.size(); ++i) {
     s_[i] = i == 0 ? 0.0 : s_[i - 1] + distance(points_[i - 1], points_[i]);
+    finite = finite && std::isfinite(points_[i].x) && std::isfinite(points_[i].y);
+  }
+  // Bounds of non-finite points prune nothing reliably: such polylines keep the scan.
+  if (finite && points_.size() > kMinSegmentsForTree) {
+    tree_.resize(1);
+    build_tree(0, 0, uint32_t(points_.size() - 1));
+  }
+}
+
+// Fills node `index` with segments [first, last), splitting at the middle: consecutive segments
+// lie close together, so the halves' boxes are tight.
+void Polyline::build_tree(uint32_t index, uint32_t first, uint32_t last) {
+  tree_[index].first = first;
+  tree_[index].last = last;
+  if (last - first <= kSegmentsPerLeaf) {
+    for (uint32_t i = first; i <= last; ++i) tree_[index].box.extend(points_[i]);
+    return;
+  }
+  const uint32_t child = uint32_t(tree_.size());
+  tree_.resize(child + 2);  // indices, not references: resize moves the nodes
+  tree_[index].child = child;
+  const uint32_t mid = first + (last - first) / 2;
+  build_tree(child, first, mid);
+  build_tree(child + 1, mid, last);
+  tree_[index].box = tree_[child].box;
+  tree_[index].box.extend(tree_[child + 1].box);
 }
 
 size_t Polyline::segment_at(double s) const {
@@ -44,7 +87,56 @@ double Polyline::heading_at(double s) const {
   return std::atan2(d.y, d.x);
 }
 
+// Segment i's closest point to p replaces `best` if strictly closer, or equally close with a lower
+// index: whatever order segments are visited in, the result is the scan's first minimum.
+void Polyline::consider_segment(size_t i, Vec2 p, PolylineProjection& best) const {
+  Vec2 a = points_[i], d = points_[i + 1] - a;
+  double len2 = dot(d, d);
+  double t = len2 > 0 ? std::clamp(dot(p - a, d) / len2, 0.0, 1.0) : 0.0;
+  Vec2 q = a + d * t;
+  double dist = distance(p, q);
+  if (dist < best.distance || (dist == best.distance && i < best.segment)) {
+    best.distance = dist;
+    best.point = q;
+    best.segment = i;
+    best.s = s_[i] + t * (s_[i + 1] - s_[i]);
+    best.lateral = len2 > 0 ? cross(d, p - a) / std::sqrt(len2) : 0.0;
+  }
+}
+
+// Branch and bound, nearer child first. A node is skipped only when its box is farther than the
+// best distance by more than `slack`, which covers the rounding of the computed closest point: a
+// segment tying with the best is therefore never skipped.
+void Polyline::search_tree(uint32_t index, Vec2 p, double slack, PolylineProjection& best) const {
+  const SegmentNode& node = tree_[index];
+  if (node.child == 0) {
+    for (uint32_t i = node.first; i < node.last; ++i) consider_segment(i, p, best);
+    return;
+  }
+  const double near_left = distance_to_box(tree_[node.child].box, p);
+  const double near_right = distance_to_box(tree_[node.child + 1].box, p);
+  const uint32_t first = near_left <= near_right ? node.child : node.child + 1;
+  const uint32_t second = first == node.child ? node.child + 1 : node.child;
+  const double first_bound = std::min(near_left, near_right), second_bound = std::max(near_left, near_right);
+  if (first_bound - slack <= best.distance) search_tree(first, p, slack, best);
+  if (second_bound - slack <= best.distance) search_tree(second, p, slack, best);
+}
+
 PolylineProjection Polyline::project(Vec2 p) const {
+  // A non-finite query matches no segment in the scan either: fall through to it.
+  if (tree_.empty() || !std::isfinite(p.x) || !std::isfinite(p.y)) return project_by_scan(p);
+  PolylineProjection best;
+  best.distance = std::numeric_limits<double>::infinity();
+  // Rounding of a closest point is a few ulps of the coordinates' magnitude; 1e-9 relative is
+  // ~10^6 ulps, so the slack only costs a few extra segment tests.
+  const Bounds& box = tree_[0].box;
+  const double magnitude = std::max({std::abs(box.min_x), std::abs(box.max_x), std::abs(box.min_y),
+                                     std::abs(box.max_y), std::abs(p.x), std::abs(p.y)});
+  search_tree(0, p, 1e-9 * (1 + magnitude), best);
+  return best;
+}
+
+PolylineProjection Polyline::project_by_scan(Vec2 p) const {
   require(!points_.empty(), "project on an empty polyline");
   PolylineProjection best;
   best.distance = std::numeric_limits<double>::infinity();
@@ -53,20 +145,7 @@ PolylineProjection Polyline::project(Vec2 p) const {
     best.distance = distance(p, points_[0]);
     return best;
   }
-  for (size_t i = 0; i + 1 < points_.size(); ++i) {
-    Vec2 a = points_[i], d = points_[i + 1] - a;
-    double len2 = dot(d, d);
-    double t = len2 > 0 ? std::clamp(dot(p - a, d) / len2, 0.0, 1.0) : 0.0;
-    Vec2 q = a + d * t;
-    double dist = distance(p, q);
-    if (dist < best.distance) {
-      best.distance = dist;
-      best.point = q;
-      best.segment = i;
-      best.s = s_[i] + t * (s_[i + 1] - s_[i]);
-      best.lateral = len2 > 0 ? cross(d, p - a) / std::sqrt(len2) : 0.0;
-    }
-  }
+  for (size_t i = 0; i + 1 < points_.size(); ++i) consider_segment(i, p, best);
   return best;
 }
 

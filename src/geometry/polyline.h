@@ -1,8 +1,10 @@
 // Open polylines parameterised by arc length: lane baselines, routes, centerlines.
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
+#include "geometry/polygon.h"
 #include "geometry/se2.h"
 
 namespace sgdrive {
@@ -33,7 +35,11 @@ class Polyline {
   double heading_at(double s) const;  // direction of the segment holding s
   SE2 pose_at(double s) const { return {point_at(s), heading_at(s)}; }
 
+  // The closest point over all segments; on equal distances the lowest segment index wins (the
+  // first minimum of a scan from the start). Long polylines answer through a bounding-box tree
+  // over their segments, with results identical to project_by_scan.
   PolylineProjection project(Vec2 p) const;
+  PolylineProjection project_by_scan(Vec2 p) const;  // the plain linear scan, for reference
 
   // Points every `step` metres (plus the end point).
   Polyline resampled(double step) const;
@@ -44,10 +50,21 @@ class Polyline {
   Polyline reversed() const;
 
  private:
+  // A node of the segment tree: the bounds of segments [first, last); a leaf when child == 0,
+  // else its children are nodes child and child + 1.
+  struct SegmentNode {
+    Bounds box;
+    uint32_t first = 0, last = 0, child = 0;
+  };
+
   size_t segment_at(double s) const;
+  void consider_segment(size_t i, Vec2 p, PolylineProjection& best) const;
+  void build_tree(uint32_t index, uint32_t first, uint32_t last);
+  void search_tree(uint32_t node, Vec2 p, double slack, PolylineProjection& best) const;
 
   std::vector<Vec2> points_;
   std::vector<double> s_;
+  std::vector<SegmentNode> tree_;  // empty: short or non-finite polyline, project() scans
 };
 
 }  // namespace sgdrive

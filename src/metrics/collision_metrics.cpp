@@ -4,7 +4,6 @@
 #include <cmath>
 #include <set>
 #include <string>
-#include <unordered_map>
 
 #include "common/error.h"
 
@@ -12,14 +11,13 @@ namespace sgdrive {
 namespace {
 
 // navsim.md §4: each token stands for the object as first seen in the observation; its class,
-// velocity and heading then are what the classifiers use.
-using FirstSeen = std::unordered_map<std::string, const WorldObject*>;
-
-FirstSeen first_seen_objects(const Observation& observation) {
-  FirstSeen first;
+// velocity and heading then are what the classifiers use. Looked up per contact, not tabulated
+// per trajectory: contacts are rare and a table of every token cost more than the rest of NC.
+const WorldObject& first_seen_object(const Observation& observation, const std::string& token) {
   for (const OccupancyMap& step : observation.steps)
-    for (const WorldObject& object : step.objects()) first.emplace(object.token, &object);
-  return first;
+    for (const WorldObject& object : step.objects())
+      if (object.token == token) return object;
+  fail("NC: token '{}' is in no step of the observation", token);
 }
 
 double speed(const EgoState& state) { return std::hypot(state.vx, state.vy); }
@@ -51,7 +49,6 @@ bool ego_at_fault(const EgoState& state, const PdmStep& step, const OccupancyMap
 double no_at_fault_collisions(const std::vector<EgoState>& states, const PdmGeometry& geometry,
                               const MetricCache& cache) {
   check_sizes(states, geometry, cache, "NC");
-  FirstSeen first_seen = first_seen_objects(cache.observation);
   std::set<std::string> not_at_fault;  // NC's ignore list: later contacts with these are skipped
   double score = 1;
   for (size_t t = 0; t < states.size(); ++t) {
@@ -60,7 +57,7 @@ double no_at_fault_collisions(const std::vector<EgoState>& states, const PdmGeom
       if (occupancy.is_red_light(entry)) continue;  // red lights never count for NC (§5)
       const std::string& token = occupancy.token(entry);
       if (not_at_fault.count(token)) continue;
-      const WorldObject& first = *first_seen.at(token);
+      const WorldObject& first = first_seen_object(cache.observation, token);
       if (!ego_at_fault(states[t], geometry.steps[t], occupancy, entry, first)) {
         not_at_fault.insert(token);
         continue;
@@ -87,10 +84,15 @@ double time_to_collision_within_bound(const std::vector<EgoState>& states,
     bool off_single_lane = step.multiple_lanes || step.non_drivable || step.in_intersection;
     for (int f : kProjectionSteps) {
       size_t index = t + f;
-      Vec2 shift = step.rear_axle.forward() * (s * Observation::kStepS * f);
-      Ring projected;
-      for (Vec2 corner : step.corners) projected.push_back(corner + shift);
-      Geometry footprint = Geometry::polygon(projected);
+      // Unshifted, the projected footprint is the step's own (same corners, same ring).
+      Geometry shifted;
+      if (f > 0) {
+        Vec2 shift = step.rear_axle.forward() * (s * Observation::kStepS * f);
+        Ring projected;
+        for (Vec2 corner : step.corners) projected.push_back(corner + shift);
+        shifted = Geometry::polygon(projected);
+      }
+      const Geometry& footprint = f > 0 ? shifted : step.footprint;
       const OccupancyMap& occupancy = cache.observation.steps[index];
       for (size_t entry : occupancy.intersecting(footprint)) {
         const std::string& token = occupancy.token(entry);

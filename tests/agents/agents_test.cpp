@@ -5,6 +5,11 @@
 #include <cmath>
 
 #include "common/error.h"
+#include "metrics/pdm_closed.h"
+#include "metrics/scorer.h"
+#include "world/generate.h"
+#include "world/simulation.h"
+#include "world/town.h"
 
 namespace sgdrive {
 namespace {
@@ -73,12 +78,58 @@ TEST(Human, ReplaysTheLoggedFutureAndIsPrivileged) {
 
 TEST(Agents, FactoryKnowsItsNames) {
   EXPECT_EQ(make_simple_agent("human")->name(), "human");
+  EXPECT_EQ(make_simple_agent("pdm_closed")->name(), "pdm_closed");
   EXPECT_EQ(make_simple_agent("constant_velocity")->name(), "constant_velocity");
   try {
     make_simple_agent("transfuser");
     FAIL();
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("transfuser"), std::string::npos);
+  }
+}
+
+// A scene of a simulated log in a generated town (traffic, a route, a map).
+Scene generated_scene() {
+  Scene scene;
+  scene.map = generate_town(TownConfig{}, 4242, "agents-town");
+  SimulationConfig config;
+  config.duration_s = Scene::kNumFrames * 0.5;
+  config.warmup_s = 2;
+  SimulatedLog log = simulate_log(*scene.map, config, Rng(17));
+  for (int k = 0; k < Scene::kNumFrames; ++k) scene.frames.push_back(record_frame(log.frames.at(k), make_token(k), 80));
+  scene.metadata.token = scene.current().token;
+  return scene;
+}
+
+TEST(PdmClosedAgent, SubmitsTheCachedReferenceEveryHalfSecond) {
+  PdmClosedAgent agent;
+  EXPECT_TRUE(agent.privileged());  // it reads the map and the true agents
+  const Scene scene = generated_scene();
+  EXPECT_THROW(agent.plan(agent_input(scene)), Error);
+  const Trajectory t = plan_scene(agent, scene);
+
+  MetricCache cache = build_metric_cache(scene, NavsimVersion::v1);
+  add_pdm_closed_reference(scene, cache);
+  ASSERT_EQ(cache.reference_trajectory.size(), 51u);
+  ASSERT_EQ(t.poses.size(), 8u);
+  EXPECT_EQ(t.interval_s, 0.5);
+  // Pose k is reference state 5k (t = 0.5 k s) seen from the current rear axle: rotate the world
+  // offset by −heading.
+  const SE2 o = scene.current().ego.pose;
+  for (int k = 1; k <= 8; ++k) {
+    const EgoState& s = cache.reference_trajectory[size_t(5 * k)];
+    EXPECT_EQ(s.time_us, scene.current().timestamp_us + 500000 * k);
+    const double dx = s.x - o.x, dy = s.y - o.y;
+    EXPECT_NEAR(t.poses[k - 1].x, std::cos(o.heading) * dx + std::sin(o.heading) * dy, 1e-9) << k;
+    EXPECT_NEAR(t.poses[k - 1].y, -std::sin(o.heading) * dx + std::cos(o.heading) * dy, 1e-9) << k;
+    EXPECT_NEAR(std::remainder(t.poses[k - 1].heading - (s.heading - o.heading), 2 * M_PI), 0, 1e-9) << k;
+  }
+  // Scored against the reference it was sampled from, it progresses as far (EP ≈ 1, §5), unless
+  // the reference itself is masked (a collision or leaving the road).
+  const PdmResult result = score_proposals(cache, {t});
+  ASSERT_TRUE(result.reference_available);
+  if (result.reference.sub.no_collision * result.reference.sub.drivable_area > 0) {
+    EXPECT_GT(result.proposals[0].sub.ego_progress, 0.95);
   }
 }
 

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# sgdrive evaluate end to end on a tiny generated world: NAVSIM's CSV columns, one row per scene in
-# token order, identical with 1 and 2 threads, the JSON summary beside it, and clear errors.
+# sgdrive evaluate end to end on a tiny generated world, PDMS and EPDMS: NAVSIM's CSV columns, one
+# row per scene in token order, identical with 1 and 2 threads, the JSON summary beside it, EPDMS's
+# empty EC cells, PDM-Closed as a privileged agent, and clear errors.
 set -eu
 sgdrive=$1
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
@@ -8,24 +9,46 @@ source "$(dirname "$0")/mini_world.bash"
 make_mini_world "$sgdrive" 11 "$tmp/mini.sqlite"
 split=test
 [ -n "$("$sgdrive" info --data "$tmp/mini.sqlite" --list test | head -n 1)" ] || split=train
-for agent in human constant_velocity; do
-  "$sgdrive" evaluate --data "$tmp/mini.sqlite" --split $split --agent $agent --out "$tmp/$agent-1.csv" --threads 1
-  "$sgdrive" evaluate --data "$tmp/mini.sqlite" --split $split --agent $agent --out "$tmp/$agent-2.csv" --threads 2 >/dev/null
-  cmp "$tmp/$agent-1.csv" "$tmp/$agent-2.csv"
-  header=$(head -n 1 "$tmp/$agent-1.csv")
-  [ "$header" = "token,valid,no_at_fault_collisions,drivable_area_compliance,driving_direction_compliance,ego_progress,time_to_collision_within_bound,comfort,score,pdm_reference" ]
-  # One row per scene, in the data set's token order.
-  diff <(tail -n +2 "$tmp/$agent-1.csv" | cut -d, -f1) <("$sgdrive" info --data "$tmp/mini.sqlite" --list $split)
-  [ -f "$tmp/$agent-1.json" ]
-  grep -q '"score"' "$tmp/$agent-1.json"
-  grep -q "\"agent\": \"$agent\"" "$tmp/$agent-1.json"
+pdms_header="token,valid,no_at_fault_collisions,drivable_area_compliance,driving_direction_compliance,ego_progress,time_to_collision_within_bound,comfort,score,pdm_reference"
+epdms_header="token,valid,no_at_fault_collisions,drivable_area_compliance,driving_direction_compliance,traffic_light_compliance,ego_progress,time_to_collision_within_bound,lane_keeping,history_comfort,two_frame_extended_comfort,pdm_score,score,pdm_reference"
+for metric in pdms epdms; do
+  for agent in human pdm_closed constant_velocity; do
+    run=$tmp/$agent-$metric
+    "$sgdrive" evaluate --data "$tmp/mini.sqlite" --split $split --agent $agent --metric $metric --out "$run-1.csv" --threads 1
+    "$sgdrive" evaluate --data "$tmp/mini.sqlite" --split $split --agent $agent --metric $metric --out "$run-2.csv" --threads 2 >/dev/null
+    cmp "$run-1.csv" "$run-2.csv"
+    header=${metric}_header
+    [ "$(head -n 1 "$run-1.csv")" = "${!header}" ]
+    # One row per scene, in the data set's token order.
+    diff <(tail -n +2 "$run-1.csv" | cut -d, -f1) <("$sgdrive" info --data "$tmp/mini.sqlite" --list $split)
+    [ -f "$run-1.json" ]
+    grep -q '"score"' "$run-1.json"
+    grep -q "\"agent\": \"$agent\"" "$run-1.json"
+    grep -q "\"metric\": \"$metric\"" "$run-1.json"
+  done
 done
-# The human drives the log: every scene valid; scores within [0, 1].
-awk -F, 'NR > 1 && ($2 != "True" || $9 < 0 || $9 > 1) { bad = 1 } END { exit bad }' "$tmp/human-1.csv"
+# The human drives the log and PDM-Closed plans on the map: every scene valid; scores in [0, 1]
+# (score: column 9 in PDMS, 13 in EPDMS).
+for agent in human pdm_closed; do
+  awk -F, 'NR > 1 && ($2 != "True" || $9 < 0 || $9 > 1) { bad = 1 } END { exit bad }' "$tmp/$agent-pdms-1.csv"
+  awk -F, 'NR > 1 && ($2 != "True" || $13 < 0 || $13 > 1) { bad = 1 } END { exit bad }' "$tmp/$agent-epdms-1.csv"
+done
+# PDM-Closed submits its own reference: wherever it neither collides nor leaves the road, its EP
+# (column 6) is within 5 % of the reference's progress.
+awk -F, 'NR > 1 && $3 == 1 && $4 == 1 && $6 < 0.95 { bad = 1 } END { exit bad }' "$tmp/pdm_closed-pdms-1.csv"
+# EPDMS: EC (column 11) couples a frame with the one 0.5 s before it; a log's first scored frame
+# has none, so its cell is empty (NaN) and its score is pdm_score (denominator 14, navsim.md §6).
+# Every other cell holds 0 or 1.
+awk -F, 'NR > 1 && $11 == "" { empty++; if ($12 != $13) bad = 1 }
+         NR > 1 && $11 != "" { filled++; if ($11 != 0 && $11 != 1) bad = 1 }
+         END { exit bad || empty == 0 || filled == 0 }' "$tmp/human-epdms-1.csv"
+# The summary's EC mean skips the empty cells: it is not null when some cells are filled.
+grep -q '"two_frame_extended_comfort": [0-9]' "$tmp/human-epdms-1.json"
 if "$sgdrive" evaluate --data "$tmp/mini.sqlite" --split $split --agent nobody --out "$tmp/x.csv" 2>"$tmp/err"; then
   echo "unknown agent accepted"; exit 1
 fi
 grep -q nobody "$tmp/err"
+grep -q pdm_closed "$tmp/err"  # the error lists the known agents
 if "$sgdrive" evaluate --data "$tmp/mini.sqlite" --split nosuch --agent human --out "$tmp/x.csv" 2>"$tmp/err"; then
   echo "unknown split accepted"; exit 1
 fi

@@ -2,7 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
 #include "common/error.h"
+#include "common/rng.h"
 
 namespace sgdrive {
 namespace {
@@ -113,6 +119,88 @@ TEST(Polyline, Reversed) {
   EXPECT_DOUBLE_EQ(back.length(), 7);
   EXPECT_DOUBLE_EQ(back.heading_at(0), -M_PI / 2);
   EXPECT_DOUBLE_EQ(std::abs(back.heading_at(5)), M_PI);
+}
+
+// The definition: the first segment (scan order) reaching the minimum distance, written out here
+// independently of Polyline's code.
+PolylineProjection brute_force_projection(const std::vector<Vec2>& pts, Vec2 p) {
+  PolylineProjection best;
+  best.distance = std::numeric_limits<double>::infinity();
+  std::vector<double> arc{0};
+  for (size_t i = 1; i < pts.size(); ++i) arc.push_back(arc.back() + distance(pts[i - 1], pts[i]));
+  for (size_t i = 0; i + 1 < pts.size(); ++i) {
+    Vec2 a = pts[i], d = pts[i + 1] - a;
+    double len2 = dot(d, d);
+    double t = len2 > 0 ? std::clamp(dot(p - a, d) / len2, 0.0, 1.0) : 0.0;
+    Vec2 q = a + d * t;
+    double dist = distance(p, q);
+    if (dist < best.distance)
+      best = {arc[i] + t * (arc[i + 1] - arc[i]), dist, len2 > 0 ? cross(d, p - a) / std::sqrt(len2) : 0.0, i, q};
+  }
+  return best;
+}
+
+void expect_identical(const PolylineProjection& got, const PolylineProjection& want, const std::string& what) {
+  // Bitwise: the tree must not change a single score downstream.
+  EXPECT_EQ(got.segment, want.segment) << what;
+  EXPECT_EQ(got.distance, want.distance) << what;
+  EXPECT_EQ(got.s, want.s) << what;
+  EXPECT_EQ(got.lateral, want.lateral) << what;
+  EXPECT_EQ(got.point.x, want.point.x) << what;
+  EXPECT_EQ(got.point.y, want.point.y) << what;
+}
+
+// Random walks (smooth roads, hairpins, zero-length segments) at NAVSIM-like UTM offsets, queried
+// near and far; a grid walk and a doubled-back line give exact distance ties between segments.
+TEST(Polyline, TreeProjectionEqualsBruteForce) {
+  Rng rng(7);
+  int queries = 0;
+  for (int line_index = 0; line_index < 60; ++line_index) {
+    const bool on_grid = line_index % 3 == 0;
+    const size_t n = size_t(rng.integer(2, 400));
+    const Vec2 origin = line_index % 2 ? Vec2{664000.0, 3997000.0} : Vec2{0, 0};
+    std::vector<Vec2> pts{origin};
+    double heading = rng.uniform(-M_PI, M_PI);
+    while (pts.size() < n) {
+      if (on_grid) {  // unit steps on integer coordinates
+        const int dir = int(rng.integer(0, 3));
+        pts.push_back(pts.back() + Vec2{double(dir == 0) - double(dir == 1), double(dir == 2) - double(dir == 3)});
+      } else if (rng.bernoulli(0.05)) {
+        pts.push_back(pts.back());  // duplicated vertex
+      } else {
+        heading += rng.bernoulli(0.05) ? rng.uniform(-3, 3) : rng.normal(0, 0.1);
+        pts.push_back(pts.back() + Vec2{std::cos(heading), std::sin(heading)} * rng.uniform(0.1, 3));
+      }
+    }
+    if (line_index == 1) {  // there and back again: every segment has an exactly overlapping twin
+      pts = {origin};
+      for (int i = 1; i <= 40; ++i) pts.push_back(origin + Vec2{double(i), 0});
+      for (int i = 39; i >= 0; --i) pts.push_back(origin + Vec2{double(i), 0});
+    }
+    const Polyline line(pts);
+    for (int q = 0; q < 200; ++q) {
+      const Vec2& anchor = pts[size_t(rng.integer(0, int64_t(pts.size()) - 1))];
+      const double spread = q % 4 == 0 ? 200.0 : 3.0;
+      Vec2 p = anchor + Vec2{rng.uniform(-spread, spread), rng.uniform(-spread, spread)};
+      if (on_grid && q % 2 == 0) p = {std::round(p.x * 2) / 2, std::round(p.y * 2) / 2};  // half-grid: ties
+      const std::string what = "line " + std::to_string(line_index) + " query " + std::to_string(q);
+      expect_identical(line.project(p), brute_force_projection(pts, p), what);
+      expect_identical(line.project_by_scan(p), brute_force_projection(pts, p), what);
+      ++queries;
+    }
+  }
+  EXPECT_EQ(queries, 60 * 200);
+}
+
+TEST(Polyline, TreeProjectionOfNonFiniteQueryMatchesScan) {
+  std::vector<Vec2> pts;
+  for (int i = 0; i < 50; ++i) pts.push_back({double(i), 0.5 * i});
+  const Polyline line(pts);
+  const Vec2 nan_point{std::nan(""), 1.0};
+  const PolylineProjection got = line.project(nan_point);
+  EXPECT_TRUE(std::isinf(got.distance));  // no segment is closer than infinity to NaN
+  EXPECT_EQ(got.segment, 0u);
+  expect_identical(got, brute_force_projection(pts, nan_point), "NaN query");
 }
 
 }  // namespace
