@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "geometry/geos.h"
 #include "scene/ego_vehicle.h"
 
 namespace sgdrive {
@@ -19,8 +20,30 @@ constexpr double kJerkUp = 2.0;              // m/s^3, easing onto the throttle
 constexpr double kJerkRelease = 8.0;         // m/s^3, letting off the brake
 constexpr double kJerkDown = 5.0;            // m/s^3, ordinary braking onset
 constexpr double kStopLineClearance = 1.0;   // m, front bumper to the stop line when standing
+// Left turns: extra inset per unit curvature for the scorer's tracker lag (m^2), and its cap (m).
+constexpr double kTrackerLagArea = 6.0;
+constexpr double kMaxLeftTurnInset = 1.4;
 
 double draw(Rng& rng, double lo, double hi) { return rng.uniform(lo, hi); }
+
+// NAVSIM cuts a route where a roadblock connector overlaps an earlier one by more than 1 m²
+// (navsim.md §9 "Route correction").
+constexpr double kLoopOverlap = 1.0;  // m²
+
+std::set<std::pair<MapId, MapId>> overlapping_connector_pairs(const Map& map) {
+  std::set<std::pair<MapId, MapId>> pairs;
+  const auto& groups = map.roadblock_connectors;
+  for (size_t i = 0; i < groups.size(); ++i) {
+    Geometry a = Geometry::polygon(groups[i].polygon);
+    for (size_t j = i + 1; j < groups.size(); ++j) {
+      if (groups[j].intersection_id != groups[i].intersection_id) continue;
+      if (a.intersection(Geometry::polygon(groups[j].polygon)).area() <= kLoopOverlap) continue;
+      pairs.insert({groups[i].id, groups[j].id});
+      pairs.insert({groups[j].id, groups[i].id});
+    }
+  }
+  return pairs;
+}
 
 }  // namespace
 
@@ -48,6 +71,7 @@ Expert::Expert(const ExpertConfig& config, Rng rng) : config_(config), rng_(rng)
   style_.max_accel = draw(rng_, config.max_accel_min, config.max_accel_max);
   style_.comfort_decel = draw(rng_, config.comfort_decel_min, config.comfort_decel_max);
   style_.lateral_accel = draw(rng_, config.lateral_accel_min, config.lateral_accel_max);
+  style_.accel_exponent = 10;    // PDM-Closed's IDM exponent: full throttle until near the limit
   style_.max_decel = 5.0;        // below NAVSIM's lon. accel. bound of -4.05 once smoothed
   style_.corridor_margin = 0.45;  // a wider berth than NPCs: the ego's log must be collision-free
 }
@@ -62,6 +86,7 @@ void Expert::start(Driver& ego, const LaneGraph& graph, MapId lane, double s) {
   ego.s = s, ego.v = 0, ego.a = 0;
   ego.pose = offset_pose(ego.path, ego.lateral, s);
   current_block_ = graph.block({lane, false});
+  overlapping_connectors_ = overlapping_connector_pairs(graph.map());
   for (const auto& c : graph.map().lane_connectors)
     if (c.entry_lane == lane) {
       previous_block_ = c.roadblock_connector_id;
@@ -83,12 +108,21 @@ void Expert::extend_route(Driver& ego) {
   if (block != current_block_) previous_block_ = current_block_, current_block_ = block;
 }
 
+// The random walk may come back to a road or a junction within the route window; a logged route
+// does not (NAVSIM cuts such loops), and a centerline passing the same place twice would make
+// the scorer's progress projection (navsim.md §5 EP) jump to the later pass.
 std::vector<MapId> Expert::route(const Driver& ego) const {
   std::vector<MapId> ids;
+  auto closes_loop = [&](MapId block) {
+    return std::any_of(ids.begin(), ids.end(),
+                       [&](MapId id) { return id == block || overlapping_connectors_.count({id, block}) > 0; });
+  };
   if (previous_block_ != kNoId) ids.push_back(previous_block_);
   for (size_t i = ego.path.element_index(ego.s); i < ego.path.elements().size(); ++i) {
     MapId block = ego.path.graph().block(ego.path.elements()[i].node);
-    if (ids.empty() || ids.back() != block) ids.push_back(block);
+    if (!ids.empty() && ids.back() == block) continue;
+    if (closes_loop(block)) break;
+    ids.push_back(block);
   }
   return ids;
 }
@@ -182,8 +216,15 @@ void Expert::advance(Driver& ego) {
   PolylineProjection pr = ego.path.project_near(ego.pose.position(), ego.s - 3, ego.s + 3);
   double s = pr.s;
   // On a curve of radius R a rear axle on the lane centre swings the outer front corner
-  // lf^2 / (2R) wide; tracking lf^2 / (4R) inside centres the body's sweep on the lane.
-  double inside = ego.path.curvature_at(s) * ego.front * ego.front / 4;
+  // lf^2 / (2R) wide. Right turns track lf^2 / (4R) inside, centring the body's sweep between
+  // the kerb corner and the oncoming lanes. Left turns keep further in: their inside is junction
+  // or oncoming road, their outside the exit road's kerb, and NAVSIM's tracker, starting every
+  // scene with straight wheels (navsim.md §3.4), runs wide of a logged turn by about the
+  // steering it must build up (~1.3 m at R = 10 m); so they centre the front corners and add a
+  // margin for that lag.
+  double kappa = ego.path.curvature_at(s);
+  double inside = kappa > 0 ? std::min(kappa * (ego.front * ego.front / 2 + kTrackerLagArea), kMaxLeftTurnInset)
+                            : kappa * ego.front * ego.front / 4;
   double error = pr.lateral - ego.lateral.offset_at(s) - inside;
   double heading_error = wrap_angle(ego.pose.heading - ego.path.heading_at(s) - std::atan(ego.lateral.slope_at(s)));
   double preview = std::clamp(v * 0.25, 0.3, 3.0);

@@ -6,6 +6,8 @@
 // acceleration are rate-limited to stay inside NAVSIM's comfort bounds (navsim.md §5 C).
 #pragma once
 
+#include <set>
+#include <utility>
 #include <vector>
 
 #include "common/config.h"
@@ -15,14 +17,16 @@
 
 namespace sgdrive {
 
-// Ranges the per-log driving style is drawn from.
+// Ranges the per-log driving style is drawn from: a confident driver that keeps to the limit,
+// like nuPlan's humans (NAVSIM's human makes ~0.87 of the progress of PDM-Closed, whose IDM
+// drives at the limit with a = 1.5 m/s², navsim.md §9).
 struct ExpertConfig {
-  double speed_factor_min = 0.85, speed_factor_max = 1.0;     // desired speed / limit
+  double speed_factor_min = 0.92, speed_factor_max = 1.0;     // desired speed / limit
   double time_headway_min = 1.3, time_headway_max = 2.0;      // s
   double min_gap_min = 2.5, min_gap_max = 4.0;                // m, standing distance to a leader
-  double max_accel_min = 0.9, max_accel_max = 1.5;            // m/s^2
+  double max_accel_min = 1.2, max_accel_max = 1.8;            // m/s^2
   double comfort_decel_min = 1.6, comfort_decel_max = 2.4;    // m/s^2
-  double lateral_accel_min = 1.3, lateral_accel_max = 2.0;    // m/s^2 in curves
+  double lateral_accel_min = 1.4, lateral_accel_max = 2.2;    // m/s^2 in curves
   double straight_weight = 2.0;  // route choice at junctions: straight vs each turn
 };
 
@@ -39,7 +43,8 @@ class Expert {
   // Steers and moves the bicycle by one step; keeps >= 30 route blocks ahead.
   void advance(Driver& ego);
 
-  // Route as roadblock / roadblock-connector ids: one behind, the current one, >= 30 ahead.
+  // Route as roadblock / roadblock-connector ids: one behind, the current one and the blocks
+  // ahead up to (not including) the first one that closes a loop.
   std::vector<MapId> route(const Driver& ego) const;
   EgoStatus status(const Driver& ego) const;
 
@@ -52,6 +57,8 @@ class Expert {
   DriverStyle style_;
   double curvature_ = 0;  // of the rear-axle path: tan(steering) / wheel base
   MapId previous_block_ = kNoId;
+  // Roadblock-connector pairs of one junction whose polygons overlap by more than 1 m².
+  std::set<std::pair<MapId, MapId>> overlapping_connectors_;
   MapId current_block_ = kNoId;
 };
 

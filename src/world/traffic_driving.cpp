@@ -73,8 +73,7 @@ DriverView sense(const Driver& d, const TrafficScene& scene) {
 }
 
 double idm_free(const DriverStyle& style, double v, double v0) {
-  double ratio = v / std::max(v0, 0.1);
-  return style.max_accel * (1 - ratio * ratio * ratio * ratio);
+  return style.max_accel * (1 - std::pow(v / std::max(v0, 0.1), style.accel_exponent));
 }
 
 double idm_acceleration(const DriverStyle& style, double v, double v0, double gap, double lead_speed, double min_gap) {

@@ -24,6 +24,7 @@ struct DriverStyle {
   double time_headway = 1.5;     // IDM T, s
   double min_gap = 2.0;          // IDM s0, m
   double max_accel = 1.5;        // IDM a, m/s^2
+  double accel_exponent = 4;     // IDM delta: higher holds the acceleration closer to v0
   double comfort_decel = 2.0;    // IDM b, m/s^2
   double max_decel = 7.0;        // emergency braking, m/s^2
   double lateral_accel = 2.5;    // curve speed: v^2 kappa <= this, m/s^2

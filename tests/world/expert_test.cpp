@@ -1,7 +1,7 @@
 // The ego expert (world.md §3) over many towns and logs, checked with geometry directly at every
 // 10 Hz step: its footprint never touches another actor's, all four corners stay in the drivable
 // area of navsim.md §4 (roadblocks, intersections, car parks), it makes progress, its recorded
-// dynamics stay within NAVSIM's comfort bounds, and its route runs >= 30 blocks ahead.
+// dynamics stay within NAVSIM's comfort bounds, and its route runs ahead without closing a loop.
 #include "world/expert.h"
 
 #include <gtest/gtest.h>
@@ -9,7 +9,9 @@
 #include <cmath>
 #include <cstdio>
 #include <optional>
+#include <set>
 
+#include "geometry/geos.h"
 #include "scene/ego_vehicle.h"
 #include "world/simulation.h"
 #include "world/town.h"
@@ -35,8 +37,29 @@ bool in_route_block(const Map& map, MapId block, Vec2 p) {
   return false;
 }
 
+// Roadblock-connector pairs whose polygons overlap by more than NAVSIM's 1 m² loop criterion
+// (navsim.md §9), by brute force over every pair with touching bounds.
+std::set<std::pair<MapId, MapId>> overlapping_connectors(const Map& map) {
+  std::set<std::pair<MapId, MapId>> pairs;
+  const auto& g = map.roadblock_connectors;
+  for (size_t i = 0; i < g.size(); ++i)
+    for (size_t j = 0; j < g.size(); ++j)
+      if (i != j && bounds_of(g[i].polygon).intersects(bounds_of(g[j].polygon)) &&
+          Geometry::polygon(g[i].polygon).intersection(Geometry::polygon(g[j].polygon)).area() > 1.0)
+        pairs.insert({g[i].id, g[j].id});
+  return pairs;
+}
+
+bool closes_loop(const std::vector<MapId>& route, const std::set<std::pair<MapId, MapId>>& overlapping) {
+  for (size_t i = 0; i < route.size(); ++i)
+    for (size_t j = 0; j < i; ++j)
+      if (route[i] == route[j] || overlapping.count({route[j], route[i]})) return true;
+  return false;
+}
+
 struct DrivingRecord {
-  int64_t steps = 0, collisions = 0, off_road = 0, short_routes = 0, off_route = 0;
+  int64_t steps = 0, collisions = 0, off_road = 0, short_routes = 0, looping_routes = 0, off_route = 0;
+  size_t shortest_route = 1000;
   double distance = 0;
   double max_abs_ax = 0, max_abs_ay = 0, max_jerk = 0, max_yaw_rate = 0;
   std::vector<double> log_speeds;
@@ -49,6 +72,7 @@ const DrivingRecord& record() {
     config.duration_s = kLogSeconds;
     for (int t = 0; t < kTowns; ++t) {
       auto map = generate_town(TownConfig{}, 500 + t, "expert-town");
+      const auto overlapping = overlapping_connectors(*map);
       for (int l = 0; l < kLogsPerTown; ++l) {
         double travelled = 0;
         std::optional<WorldSnapshot> previous;
@@ -62,7 +86,10 @@ const DrivingRecord& record() {
               break;
             }
           const auto& route = s.route_roadblock_ids;
-          r.short_routes += route.size() < 31;
+          // Coming back to a place takes at least a block's four roads and four junctions.
+          r.short_routes += route.size() < 8;
+          r.shortest_route = std::min(r.shortest_route, route.size());
+          r.looping_routes += closes_loop(route, overlapping);
           bool on_route = false;
           for (size_t i = 0; i < std::min<size_t>(2, route.size()); ++i)
             on_route = on_route || in_route_block(*map, route[i], s.ego.pose.position());
@@ -119,12 +146,16 @@ TEST(Expert, RecordedDynamicsAreComfortable) {
   EXPECT_LT(r.max_abs_ax, 4.05);
   EXPECT_LT(r.max_abs_ay, 4.89);
   EXPECT_LT(r.max_yaw_rate, 0.95);
-  // Raw 2 Hz differences of the longitudinal acceleration (NAVSIM smooths over 4 s first).
-  EXPECT_LT(r.max_jerk, 8.0);
+  // Raw 2 Hz differences of the longitudinal acceleration (NAVSIM smooths over 4 s first): at
+  // most the expert's brake-release rate of 8 m/s^3 held for a whole frame.
+  EXPECT_LE(r.max_jerk, 8.0 + 1e-9);
 }
 
-TEST(Expert, RouteStartsAtTheEgoAndRunsThirtyBlocksAhead) {
-  EXPECT_EQ(record().short_routes, 0);
+TEST(Expert, RouteStartsAtTheEgoAndNeverLoops) {
+  // No block twice and no junction movement crossing an earlier one (NAVSIM cuts routes there,
+  // and EP's projection onto a centerline that passes a place twice jumps to the later pass).
+  EXPECT_EQ(record().looping_routes, 0);
+  EXPECT_EQ(record().short_routes, 0) << "shortest route " << record().shortest_route << " blocks";
   // The rear axle lies in a lane of the block behind or of the current one.
   EXPECT_EQ(record().off_route, 0);
 }
@@ -136,7 +167,7 @@ TEST(ExpertConfig, RejectsBadFieldsByName) {
     read_config(r, c);
     return c;
   };
-  EXPECT_DOUBLE_EQ(read({{"speed_factor_max", 0.9}}).speed_factor_max, 0.9);
+  EXPECT_DOUBLE_EQ(read({{"speed_factor_max", 0.95}}).speed_factor_max, 0.95);
   try {
     read({{"comfort_decel_min", 9.0}});
     FAIL();

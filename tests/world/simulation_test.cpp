@@ -70,7 +70,7 @@ TEST(Simulation, RecordsTwoHertzFramesFromZero) {
   for (size_t i = 0; i < log.frames.size(); ++i) {
     const WorldSnapshot& f = log.frames[i];
     EXPECT_EQ(f.timestamp_us, int64_t(i) * 500000);
-    EXPECT_GE(f.route_roadblock_ids.size(), 31u);
+    EXPECT_GE(f.route_roadblock_ids.size(), 8u);  // it stops before closing a loop (expert_test)
     EXPECT_NE(f.command, DrivingCommand::unknown);
   }
 }
@@ -285,13 +285,13 @@ TEST(SimulationConfig, ReadsFieldsAndNamesBadOnes) {
     return c;
   };
   SimulationConfig c = read(R"({"duration_s": 20, "vehicles_per_km": 3, "npc": {"lane_change_rate_per_min": 1},
-                                "lights": {"yellow_s": 4}, "expert": {"speed_factor_max": 0.9},
+                                "lights": {"yellow_s": 4}, "expert": {"speed_factor_max": 0.95},
                                 "pedestrians": {"jaywalk_rate_per_min": 0}, "static": {"carpark_fill": 0.2}})");
   EXPECT_EQ(c.duration_s, 20);
   EXPECT_EQ(c.vehicles_per_km, 3);
   EXPECT_EQ(c.npc.lane_change_rate_per_min, 1);
   EXPECT_EQ(c.lights.yellow_s, 4);
-  EXPECT_EQ(c.expert.speed_factor_max, 0.9);
+  EXPECT_EQ(c.expert.speed_factor_max, 0.95);
   EXPECT_EQ(c.pedestrians.jaywalk_rate_per_min, 0);
   EXPECT_EQ(c.statics.carpark_fill, 0.2);
   for (const auto& [text, key] : std::vector<std::pair<std::string, std::string>>{
