@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   bool verbose = false;
   app.add_flag("-v,--verbose", verbose, "Debug logging");
+  sgdrive::cli::add_bench(app);
   sgdrive::cli::add_demo(app);
   sgdrive::cli::add_evaluate(app);
   sgdrive::cli::add_generate(app);

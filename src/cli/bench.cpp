@@ -1,0 +1,32 @@
+// sgdrive bench: throughput and latency figures (DESIGN.md). `bench vlm`: the InternVL3 network
+// with random weights.
+#include <memory>
+
+#include "cli/commands.h"
+#include "model/vlm/bench.h"
+
+namespace sgdrive::cli {
+
+void add_bench(CLI::App& app) {
+  CLI::App* bench = app.add_subcommand("bench", "Throughput and latency figures");
+  bench->require_subcommand(1);
+
+  auto vlm = std::make_shared<vlm::VlmBenchOptions>();
+  CLI::App* cmd = bench->add_subcommand("vlm", "InternVL3 with random weights: sgemm GFLOP/s, ViT ms per tile, "
+                                               "LLM prefill tokens/s and its share of sgemm, peak RSS");
+  cmd->add_option("--config", vlm->config, "Model config: internvl3-2b, tiny or a JSON file")->capture_default_str();
+  cmd->add_option("--threads", vlm->threads, "Intra-op threads (0 = libtorch's default)");
+  cmd->add_option("--device", vlm->device, "Torch device (cpu, cuda, ...)")->capture_default_str();
+  cmd->add_option("--dtype", vlm->dtype, "float32 or bfloat16")->capture_default_str();
+  cmd->add_option("--tiles", vlm->vit_tiles, "Tiles per ViT call")->capture_default_str();
+  cmd->add_option("--tokens", vlm->prefill_tokens, "Prefill lengths")->capture_default_str();
+  cmd->add_option("--repeats", vlm->repeats, "Timed runs per figure (the best is kept)")->capture_default_str();
+  cmd->add_option("--seed", vlm->seed, "Seed of the random weights");
+  cmd->add_option("--out", vlm->out, "Write the figures as JSON here");
+  cmd->callback([vlm] {
+    int status = vlm::run_vlm_bench(*vlm);
+    if (status != 0) throw CLI::RuntimeError(status);
+  });
+}
+
+}  // namespace sgdrive::cli

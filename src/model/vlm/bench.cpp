@@ -1,0 +1,133 @@
+#include "model/vlm/bench.h"
+
+#include <sys/resource.h>
+
+#include <chrono>
+#include <functional>
+
+#include "common/atomic_file.h"
+#include "common/error.h"
+#include "model/vlm/internvl.h"
+
+namespace sgdrive::vlm {
+
+namespace {
+
+void synchronize(const torch::Device& device) {
+  if (device.is_cuda()) torch::cuda::synchronize(device.index());
+}
+
+// Best wall time of `repeats` runs of `work`, in seconds.
+double best_seconds(int repeats, const torch::Device& device, const std::function<void()>& work) {
+  double best = 1e300;
+  for (int i = 0; i < repeats; ++i) {
+    synchronize(device);
+    auto start = std::chrono::steady_clock::now();
+    work();
+    synchronize(device);
+    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  }
+  return best;
+}
+
+// The machine's float32 matmul rate: square 2048² products, repeated for at least a second.
+double sgemm_gflops(const torch::Device& device) {
+  const int64_t n = 2048;
+  torch::Tensor a = torch::randn({n, n}, torch::TensorOptions().device(device));
+  torch::Tensor b = torch::randn({n, n}, torch::TensorOptions().device(device));
+  torch::mm(a, b);  // warm-up: thread pool, caches
+  int reps = 0;
+  double elapsed = 0;
+  while (elapsed < 1.0 || reps < 3) {
+    elapsed += best_seconds(1, device, [&] { torch::mm(a, b); });
+    ++reps;
+  }
+  return 2.0 * n * n * n * reps / elapsed / 1e9;
+}
+
+// Matmul FLOPs (2 per multiply-add) of the vision tower and projector for `tiles` tiles.
+double vit_flops(const VlmConfig& c, int tiles) {
+  const VisionConfig& v = c.vision;
+  const double T = double(v.grid()) * v.grid() + 1, W = v.width;
+  const double patch = 2 * (T - 1) * 3 * v.patch_size * v.patch_size * W;
+  const double layer = 2 * T * (3 * W * W + W * W + 2 * W * v.mlp) + 2 * 2 * T * T * W;  // + QKᵀ and PV
+  const double projector = 2.0 * c.tokens_per_tile() * (double(c.shuffled_width()) * c.llm.hidden +
+                                                        double(c.llm.hidden) * c.llm.hidden);
+  return tiles * (patch + v.layers * layer + projector);
+}
+
+// Matmul FLOPs of a prefill of L tokens up to the final norm (no LM head, as SGDrive runs it). The
+// attention counts the full L×L square, which is what attention() computes before masking.
+double prefill_flops(const LlmConfig& c, int64_t L) {
+  const double h = c.hidden, q = double(c.heads) * c.head_dim, kv = double(c.kv_heads) * c.head_dim;
+  const double projections = 2.0 * L * h * (2 * q + 2 * kv);
+  const double mlp = 2.0 * L * 3 * h * c.intermediate;
+  const double scores = 2.0 * 2 * double(L) * L * q;
+  return c.layers * (projections + mlp + scores);
+}
+
+double peak_rss_mb() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_maxrss / 1024.0;  // Linux reports KiB
+}
+
+torch::ScalarType parse_dtype(const std::string& name) {
+  if (name == "float32") return torch::kFloat;
+  if (name == "bfloat16") return torch::kBFloat16;
+  fail("--dtype '{}': expected float32 or bfloat16", name);
+}
+
+}  // namespace
+
+int run_vlm_bench(const VlmBenchOptions& o) {
+  VlmConfig config = load_vlm_config(o.config);
+  require(o.vit_tiles >= 1 && o.repeats >= 1, "--tiles and --repeats must be at least 1");
+  for (int L : o.prefill_tokens)
+    require(L >= 1 && L <= config.llm.max_positions, "--tokens {}: must lie in [1, {}] (llm.max_positions of '{}')",
+            L, config.llm.max_positions, config.name);
+  const torch::ScalarType dtype = parse_dtype(o.dtype);
+  torch::Device device(o.device);
+  if (o.threads > 0) torch::set_num_threads(o.threads);
+  torch::NoGradGuard no_grad;
+  nlohmann::json report = {{"config", config.name}, {"device", device.str()}, {"dtype", o.dtype},
+                           {"threads", torch::get_num_threads()}, {"parameters", parameter_count(config)}};
+  fmt::print("model {}  ({:.3f} B parameters, {}, {} on {} thread(s))\n", config.name,
+             parameter_count(config) / 1e9, o.dtype, device.str(), torch::get_num_threads());
+
+  const double sgemm = sgemm_gflops(device);
+  report["sgemm_gflops"] = sgemm;
+  fmt::print("{:<28} {:>10.1f} GFLOP/s\n", "sgemm fp32 2048²", sgemm);
+
+  InternVL model(config);
+  init_weights(*model, o.seed);
+  model->to(device, dtype);
+  model->eval();
+
+  const int S = config.vision.image_size;
+  torch::Tensor pixels = torch::randn({o.vit_tiles, 3, S, S}, torch::TensorOptions().device(device));
+  const double vit_s = best_seconds(o.repeats, device, [&] { model->encode_images(pixels); });
+  const double vit_gflops = vit_flops(config, o.vit_tiles) / vit_s / 1e9;
+  report["vit"] = {{"tiles", o.vit_tiles}, {"ms_per_tile", 1e3 * vit_s / o.vit_tiles}, {"gflops", vit_gflops},
+                   {"sgemm_fraction", vit_gflops / sgemm}};
+  fmt::print("{:<28} {:>10.1f} ms/tile  {:>7.1f} GFLOP/s  {:>5.1f}% of sgemm\n",
+             fmt::format("ViT + mlp1 ({} tile(s))", o.vit_tiles), 1e3 * vit_s / o.vit_tiles, vit_gflops,
+             100 * vit_gflops / sgemm);
+
+  report["prefill"] = nlohmann::json::array();
+  for (int L : o.prefill_tokens) {
+    torch::Tensor x = torch::randn({1, L, config.llm.hidden}, torch::TensorOptions().device(device).dtype(dtype));
+    const double seconds = best_seconds(o.repeats, device, [&] { model->prefill(x); });
+    const double gflops = prefill_flops(config.llm, L) / seconds / 1e9;
+    report["prefill"].push_back({{"tokens", L}, {"seconds", seconds}, {"tokens_per_s", L / seconds},
+                                 {"gflops", gflops}, {"sgemm_fraction", gflops / sgemm}});
+    fmt::print("{:<28} {:>10.1f} tok/s    {:>7.1f} GFLOP/s  {:>5.1f}% of sgemm  ({:.2f} s)\n",
+               fmt::format("LLM prefill {} tokens", L), L / seconds, gflops, 100 * gflops / sgemm, seconds);
+  }
+  report["peak_rss_mb"] = peak_rss_mb();
+  fmt::print("{:<28} {:>10.0f} MB\n", "peak RSS", peak_rss_mb());
+  if (!o.out.empty()) write_file_atomic(o.out, report.dump(2) + "\n");
+  return 0;
+}
+
+}  // namespace sgdrive::vlm

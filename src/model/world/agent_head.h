@@ -1,0 +1,59 @@
+// The agent head of SGDrive's agent queries (sgdrive.md §6.2): one 7-d box and a 4-way class
+// (vehicle, pedestrian, bicycle, no object) per agent token, the Hungarian matching of predictions
+// to the safety-critical ground-truth boxes, and the CE + L1 loss. One instance for t, another for t+n.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <utility>
+#include <vector>
+
+#include "features/agent_targets.h"
+#include "model/world/world_model_config.h"
+
+namespace sgdrive::world_model {
+
+struct AgentPrediction {
+  torch::Tensor logits;  // [B, Q, 4]
+  torch::Tensor boxes;   // [B, Q, 7]: x, y, z, length, width, height, yaw
+};
+
+class AgentHeadImpl : public torch::nn::Module {
+ public:
+  AgentHeadImpl(int64_t hidden, const AgentHeadConfig& config);
+  // tokens [B, Q, d] → per token a box and class logits. The box is squashed (§6.2):
+  // x = (tanh + 1) / 2 · x_max ∈ (0, x_max), y = tanh · y_max, yaw = tanh · π; z, l, w, h linear.
+  AgentPrediction forward(const torch::Tensor& tokens);
+
+  torch::nn::Sequential state_mlp{nullptr}, class_mlp{nullptr};
+
+ private:
+  AgentHeadConfig config_;
+};
+TORCH_MODULE(AgentHead);
+
+// One sample's ground truth: labels int64 [n] in {0, 1, 2}, boxes float [n, 7]; n may be 0.
+struct AgentTruth {
+  torch::Tensor labels, boxes;
+};
+AgentTruth agent_truth(const std::vector<AgentTarget>& targets);
+
+// §6.2 matching for one sample: cost[q][g] = match_class_weight · (−log softmax over the 3 real
+// classes of logits[q], at label g) + match_xy_weight · (|Δx| + |Δy|) of the centres, minimised by
+// linear_sum_assignment (on a CPU copy). logits [Q, 4], boxes [Q, 7] → (query, truth) pairs sorted
+// by query; every truth is matched when n ≤ Q.
+std::vector<std::pair<int, int>> match_agents(const torch::Tensor& logits, const torch::Tensor& boxes,
+                                              const AgentTruth& truth, const AgentLossConfig& config);
+
+struct AgentLoss {
+  torch::Tensor ce, l1, total;
+};
+
+// §6.2 loss over a batch (one AgentTruth per sample). CE over all B·Q predictions with class
+// weights [1, 1, 1, no_object_weight], as a weighted mean: matched predictions take their truth's
+// class, the rest no-object. L1: the sum over matched pairs of |Δ| over all 7 dimensions (no angle
+// wrapping), divided by the batch's number of truths clamped to ≥ 1.
+AgentLoss agent_loss(const AgentPrediction& prediction, const std::vector<AgentTruth>& truths,
+                     const AgentLossConfig& config);
+
+}  // namespace sgdrive::world_model

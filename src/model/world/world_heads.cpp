@@ -1,0 +1,57 @@
+#include "model/world/world_heads.h"
+
+#include "common/error.h"
+
+namespace sgdrive::world_model {
+
+WorldHeadsImpl::WorldHeadsImpl(const WorldModelConfig& c) : config_(c) {
+  const int64_t d = c.hidden;
+  const QueryCounts& q = c.queries;
+  if (q.occ > 0) occ = register_module("occ", OccupancyDecoder(d, c.occupancy));
+  if (q.agent > 0) agent = register_module("agent", AgentHead(d, c.agent));
+  if (q.goal > 0) goal = register_module("goal", GoalHead(d, c.goal));
+  if (q.dream_world && q.occ > 0) occ_future = register_module("occ_future", OccupancyDecoder(d, c.occupancy));
+  if (q.dream_world && q.agent > 0) agent_future = register_module("agent_future", AgentHead(d, c.agent));
+}
+
+WorldPredictions WorldHeadsImpl::forward(const QueryStates& s) {
+  WorldPredictions p;
+  if (occ) p.occ = occ->forward(s[QueryGroup::kOcc]);
+  if (agent) p.agent = agent->forward(s[QueryGroup::kAgent]);
+  if (goal) p.goal = goal->forward(s[QueryGroup::kGoal]);
+  if (occ_future) p.occ_future = occ_future->forward(s[QueryGroup::kOccFuture]);
+  if (agent_future) p.agent_future = agent_future->forward(s[QueryGroup::kAgentFuture]);
+  return p;
+}
+
+WorldLoss WorldHeadsImpl::loss(const WorldPredictions& p, const WorldTargets& t, torch::Generator& generator) const {
+  const LossWeights& w = config_.loss_weights;
+  WorldLoss loss;
+  std::vector<torch::Tensor> terms;
+  if (occ) {
+    loss.occ = occupancy_loss(p.occ, t.occ, config_.occupancy_loss, generator);
+    terms.push_back(w.occ * loss.occ.total);
+  }
+  if (occ_future) {
+    loss.occ_future = occupancy_loss(p.occ_future, t.occ_future, config_.occupancy_loss, generator);
+    terms.push_back(w.occ * loss.occ_future.total);
+  }
+  if (agent) {
+    loss.agent = agent_loss(p.agent, t.agent, config_.agent_loss);
+    terms.push_back(w.agent * loss.agent.total);
+  }
+  if (agent_future) {
+    loss.agent_future = agent_loss(p.agent_future, t.agent_future, config_.agent_loss);
+    terms.push_back(w.agent * loss.agent_future.total);
+  }
+  if (goal) {
+    loss.goal = goal_loss(p.goal, t.goal);
+    terms.push_back(w.goal * loss.goal);
+  }
+  require(!terms.empty(), "world loss: every query group is disabled");
+  loss.total = terms[0];
+  for (size_t i = 1; i < terms.size(); ++i) loss.total = loss.total + terms[i];
+  return loss;
+}
+
+}  // namespace sgdrive::world_model

@@ -1,0 +1,76 @@
+// SGDrive's world queries (sgdrive.md §3, §4): two learnable banks (world = occ | agent | goal,
+// dream = future occ | future agent), the world-query encoder that fills them with visual, ego and
+// history priors, and their placement into the LLM's input embeddings.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <vector>
+
+#include "model/world/structured_mask.h"
+#include "model/world/world_model_config.h"
+
+namespace sgdrive::world_model {
+
+// §4.2 step 1 (`WmEncoder`): `layers` × [q ← MHA(q, V, V); q ← Linear(d,d) → ReLU → Linear(d,d);
+// q ← Linear(d,d/2) → ReLU → Linear(d/2,d)], with no residual connection and no normalisation
+// anywhere (the released code's block, reproduced exactly).
+class VisualCrossAttentionImpl : public torch::nn::Module {
+ public:
+  VisualCrossAttentionImpl(int64_t width, const WorldEncoderConfig& config);
+  // queries [B, Q, d], visual [B, S, d] → [B, Q, d].
+  torch::Tensor forward(torch::Tensor queries, const torch::Tensor& visual);
+
+  torch::nn::ModuleList attention{nullptr}, mlp{nullptr}, bottleneck{nullptr};
+};
+TORCH_MODULE(VisualCrossAttention);
+
+struct EncodedQueries {
+  torch::Tensor world;  // [B, occ + agent + goal, d]
+  torch::Tensor dream;  // [B, occ + agent, d]; undefined without dream_world
+};
+
+// The world-query encoder of §4.2: per bank its own cross-attention stack; then the shared ego
+// fusion q ← Linear(2d → d)(concat[q, MLP_ego(ego)]) and history fusion q ← q + MLP_hist(history).
+class WorldQueryEncoderImpl : public torch::nn::Module {
+ public:
+  explicit WorldQueryEncoderImpl(const WorldModelConfig& config);
+  // visual [B, S, d] (the projector's output), ego [B, ego_dim], history [B, history_dim].
+  EncodedQueries forward(const torch::Tensor& visual, const torch::Tensor& ego, const torch::Tensor& history);
+
+  torch::Tensor world_queries, dream_queries;  // [1, Q, d], N(0, 0.02) (§4.1)
+  VisualCrossAttention world_stack{nullptr}, dream_stack{nullptr};
+  torch::nn::Sequential ego_mlp{nullptr}, history_mlp{nullptr};
+  torch::nn::Linear ego_fusion{nullptr};
+
+ private:
+  torch::Tensor encode(const torch::Tensor& bank, VisualCrossAttention& stack, const torch::Tensor& visual,
+                       const torch::Tensor& ego_feature, const torch::Tensor& history_feature);
+};
+TORCH_MODULE(WorldQueryEncoder);
+
+// §4.2 initialisation at stage-1 start: every Linear (MHA out_proj included) N(0, 0.01) with bias 0;
+// every Conv2d Kaiming-normal (fan_out, relu) with bias 0. The MHA's packed q/k/v projection keeps
+// the PyTorch default. Applied to the encoder and to each head.
+void init_world_weights(torch::nn::Module& module);  // its submodules (callable from a constructor)
+
+// The query slots of each sample, in group order occ, agent, goal, occ_future, agent_future:
+// int64 [B, Q] (every layout must hold the same number of query tokens).
+torch::Tensor query_positions(const std::vector<QueryLayout>& layouts);
+
+// §3: the query tokens' own input embeddings are multiplied by 0 and replaced by the encoded
+// queries. embeddings [B, N, d], positions [B, Q] (query_positions), queries [B, Q, d] (world then
+// dream, concatenated) → [B, N, d]. The other rows pass through unchanged.
+torch::Tensor replace_query_embeddings(const torch::Tensor& embeddings, const torch::Tensor& positions,
+                                       const torch::Tensor& queries);
+
+// The LLM's hidden states at the query slots, split by group (undefined for empty groups).
+struct QueryStates {
+  std::array<torch::Tensor, kQueryGroups> groups;  // each [B, tokens, d]
+  const torch::Tensor& operator[](QueryGroup g) const { return groups[static_cast<int>(g)]; }
+};
+// hidden [B, N, d], positions [B, Q] (query_positions) → per group [B, tokens, d].
+QueryStates gather_query_states(const torch::Tensor& hidden, const torch::Tensor& positions,
+                                const QueryCounts& counts);
+
+}  // namespace sgdrive::world_model
