@@ -21,26 +21,14 @@ using pdm_test::drive;
 using pdm_test::object;
 using pdm_test::rectangle;
 using pdm_test::road_cache;
+using pdm_test::straight;
 
 const double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // The road as a v2 cache: 41 observation steps; the centerline runs on through the intersection.
 MetricCache road_v2(const std::vector<WorldObject>& objects = {},
                     const std::vector<OccupancyMap::RedLight>& red_lights = {}) {
-  MetricCache cache = road_cache(objects, red_lights, NavsimVersion::v2);
-  cache.token = "road_v2";
-  cache.ego.pose = SE2(0, -2, 0);
-  cache.ego.velocity = {10, 0};
-  cache.timestamp_us = 1'000'000;
-  cache.centerline = Polyline({{-100, -2}, {300, -2}});
-  return cache;
-}
-
-// Straight ahead at `speed`: poses (speed·0.5·k, 0, 0), k = 1..8.
-Trajectory straight(double speed) {
-  Trajectory t;
-  for (int k = 1; k <= 8; ++k) t.poses.emplace_back(speed * 0.5 * k, 0.0, 0.0);
-  return t;
+  return pdm_test::cruising_cache("road_v2", objects, red_lights, NavsimVersion::v2, 300);
 }
 
 // --- TLC ---------------------------------------------------------------------------------------

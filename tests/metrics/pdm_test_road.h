@@ -73,6 +73,27 @@ inline MetricCache road_cache(const std::vector<WorldObject>& objects,
   return cache;
 }
 
+// The road with the ego on lane 11's centre line y = -2, heading +x at 10 m/s, and the route
+// centerline along that lane up to x = `centerline_end`.
+inline MetricCache cruising_cache(const std::string& token, const std::vector<WorldObject>& objects = {},
+                                  const std::vector<OccupancyMap::RedLight>& red_lights = {},
+                                  NavsimVersion version = NavsimVersion::v1, double centerline_end = 200) {
+  MetricCache cache = road_cache(objects, red_lights, version);
+  cache.token = token;
+  cache.ego.pose = SE2(0, -2, 0);
+  cache.ego.velocity = {10, 0};
+  cache.timestamp_us = 1'000'000;
+  cache.centerline = Polyline({{-100, -2}, {centerline_end, -2}});
+  return cache;
+}
+
+// Straight ahead at `speed`: poses (speed·0.5·k, 0, 0), k = 1..8.
+inline Trajectory straight(double speed) {
+  Trajectory t;
+  for (int k = 1; k <= 8; ++k) t.poses.emplace_back(speed * 0.5 * k, 0.0, 0.0);
+  return t;
+}
+
 // 41 ego states (4 s at 0.1 s) heading +x from rear axle `start` at constant world `velocity`
 // (with heading 0 the vehicle frame is the world frame).
 inline std::vector<EgoState> drive(Vec2 start, Vec2 velocity) {

@@ -12,25 +12,10 @@ namespace sgdrive {
 namespace {
 
 using pdm_test::object;
-using pdm_test::road_cache;
+using pdm_test::straight;
 
-// The hand-built road (pdm_test_road.h) with the ego on lane 11's centre line y = -2, heading +x at
-// 10 m/s, and the route centerline along that lane.
 MetricCache cruising_cache(const std::vector<WorldObject>& objects = {}) {
-  MetricCache cache = road_cache(objects);
-  cache.token = "cruise";
-  cache.ego.pose = SE2(0, -2, 0);
-  cache.ego.velocity = {10, 0};
-  cache.timestamp_us = 1'000'000;
-  cache.centerline = Polyline({{-100, -2}, {200, -2}});
-  return cache;
-}
-
-// Straight ahead at `speed`: poses (speed·0.5·k, 0, 0), k = 1..8.
-Trajectory straight(double speed) {
-  Trajectory t;
-  for (int k = 1; k <= 8; ++k) t.poses.emplace_back(speed * 0.5 * k, 0.0, 0.0);
-  return t;
+  return pdm_test::cruising_cache("cruise", objects);
 }
 
 // PDM-Closed's 51 reference states at `speed` along the lane, stamped from the cache's t0.
