@@ -74,9 +74,14 @@ function(sgdrive_torch_target name)
   target_precompile_headers(${name} REUSE_FROM sgdrive_model)
 endfunction()
 
+# Training (optimiser, schedules, checkpoints, the ego-MLP baseline): a torch target like model/.
+sgdrive_library(sgdrive_train train sgdrive_model sgdrive_agents sgdrive_features ${TORCH_LIBRARIES})
+target_precompile_headers(sgdrive_train REUSE_FROM sgdrive_model)
+
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/cli/*.cpp)
 add_executable(sgdrive ${cli_srcs})
-target_link_libraries(sgdrive PRIVATE sgdrive_world sgdrive_agents sgdrive_report sgdrive_model CLI11::CLI11)
+target_link_libraries(sgdrive PRIVATE sgdrive_world sgdrive_agents sgdrive_report sgdrive_model sgdrive_train
+                      CLI11::CLI11)
 
 option(SGDRIVE_TESTS "Build the tests" ON)
 if(SGDRIVE_TESTS)
@@ -96,7 +101,7 @@ if(SGDRIVE_TESTS)
   sgdrive_tests(common sgdrive_common)
   sgdrive_tests(geometry sgdrive_geometry)
   sgdrive_tests(scene sgdrive_scene)
-  sgdrive_tests(world sgdrive_world)
+  sgdrive_tests(world sgdrive_world sgdrive_metrics)
   sgdrive_tests(metrics sgdrive_metrics sgdrive_world)
   sgdrive_tests(agents sgdrive_agents sgdrive_world)
   sgdrive_tests(report sgdrive_report)
@@ -108,6 +113,10 @@ if(SGDRIVE_TESTS)
       sgdrive_torch_target(test_${dir})
     endif()
   endforeach()
+  sgdrive_tests(train sgdrive_train sgdrive_world)  # needs a small world to train on
+  if(TARGET test_train)
+    sgdrive_torch_target(test_train)
+  endif()
   # The command line, end to end (bad input gives one clear error, generate → info → viz).
   file(GLOB cli_tests CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/cli/*.sh)
   foreach(t ${cli_tests})

@@ -11,6 +11,7 @@ void add_viz(CLI::App& app);
 void add_demo(CLI::App& app);
 void add_evaluate(CLI::App& app);
 void add_tokenize(CLI::App& app);
+void add_train(CLI::App& app);
 void add_bench(CLI::App& app);
 
 // Shared by generate and demo: prints what was generated.

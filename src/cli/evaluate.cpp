@@ -18,6 +18,7 @@
 #include "metrics/pdm_closed.h"
 #include "metrics/scorer.h"
 #include "scene/dataset.h"
+#include "train/ego_mlp_agent.h"
 
 namespace sgdrive::cli {
 namespace {
@@ -26,6 +27,7 @@ struct EvaluateRequest {
   std::string data;
   std::string split = "test";
   std::string agent;
+  std::string checkpoint;  // the run of a learned agent
   std::string metric = "pdms";
   std::string out;
   int threads = 0;
@@ -130,13 +132,22 @@ std::string summary_path(const std::string& csv_path) {
   return std::filesystem::path(csv_path).replace_extension(".json").string();
 }
 
+std::unique_ptr<Agent> make_agent(const EvaluateRequest& request) {
+  if (request.agent == "ego_mlp") {
+    require(!request.checkpoint.empty(), "--agent ego_mlp needs --checkpoint RUN (from `sgdrive train ego-mlp`)");
+    return load_ego_mlp_agent(request.checkpoint);
+  }
+  require(request.checkpoint.empty(), "--checkpoint: agent '{}' has no checkpoint", request.agent);
+  return make_simple_agent(request.agent);
+}
+
 void run_evaluate(const EvaluateRequest& request) {
   require(request.metric == "pdms" || request.metric == "epdms",
           "--metric '{}': expected 'pdms' (NAVSIM v1.1) or 'epdms' (NAVSIM v2)", request.metric);
   require(std::filesystem::path(request.out).extension() == ".csv", "--out '{}': must end in .csv", request.out);
   const bool epdms = request.metric == "epdms";
   const std::vector<std::string>& columns = epdms ? kEpdmsColumns : kPdmsColumns;
-  const std::unique_ptr<Agent> agent = make_simple_agent(request.agent);
+  const std::unique_ptr<Agent> agent = make_agent(request);
   const Dataset data(request.data);
   const std::vector<std::string> tokens = data.scene_tokens(request.split);
   require(!tokens.empty(), "{}: split '{}' has no scenes", request.data, request.split);
@@ -207,7 +218,8 @@ void add_evaluate(CLI::App& app) {
                                                  "columns and a summary JSON beside it");
   cmd->add_option("--data", request->data, "Data set file")->required();
   cmd->add_option("--split", request->split, "Split to evaluate")->capture_default_str();
-  cmd->add_option("--agent", request->agent, "human | pdm_closed | constant_velocity")->required();
+  cmd->add_option("--agent", request->agent, "human | pdm_closed | constant_velocity | ego_mlp")->required();
+  cmd->add_option("--checkpoint", request->checkpoint, "Run folder of a learned agent (ego_mlp)");
   cmd->add_option("--metric", request->metric, "pdms (NAVSIM v1.1) | epdms (NAVSIM v2)")->capture_default_str();
   cmd->add_option("--out", request->out, "Per-scene CSV (the summary goes to the .json beside it)")->required();
   cmd->add_option("--threads", request->threads, "Worker threads (0 = all cores)")

@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   sgdrive::cli::add_generate(app);
   sgdrive::cli::add_info(app);
   sgdrive::cli::add_tokenize(app);
+  sgdrive::cli::add_train(app);
   sgdrive::cli::add_viz(app);
   app.parse_complete_callback([&] { sgdrive::init_logging(verbose); });
   try {

@@ -267,11 +267,7 @@ Tokenizer Tokenizer::from_vocab_merges(const std::string& vocab_path, const std:
   return build_checked(vocab, merges, added_tokens, vocab_path + " + " + merges_path);
 }
 
-std::vector<std::string> Tokenizer::preset_names() {
-  std::vector<std::string> names;
-  for (const auto& p : builtin_presets("tokenizer")) names.push_back(p.name);
-  return names;
-}
+std::vector<std::string> Tokenizer::preset_names() { return builtin_preset_names("tokenizer"); }
 
 Tokenizer Tokenizer::preset(const std::string& name) {
   for (const auto& p : builtin_presets("tokenizer")) {

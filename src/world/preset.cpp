@@ -1,7 +1,5 @@
 #include "world/preset.h"
 
-#include <filesystem>
-
 #include "common/presets.h"
 
 namespace sgdrive {
@@ -34,17 +32,10 @@ WorldPreset parse_world_preset(const nlohmann::json& json, const std::string& wh
 }
 
 WorldPreset load_world_preset(const std::string& name_or_path) {
-  for (const auto& preset : builtin_presets("world"))
-    if (preset.name == name_or_path) return parse_world_preset(nlohmann::json::parse(preset.json), preset.name + ".json");
-  if (std::filesystem::exists(name_or_path)) return parse_world_preset(read_json_file(name_or_path), name_or_path);
-  fail("unknown world preset '{}' (built in: {}; or give a path to a JSON file)", name_or_path,
-       fmt::join(builtin_world_presets(), ", "));
+  PresetJson source = load_preset_json("world", name_or_path, "world preset");
+  return parse_world_preset(source.json, source.where);
 }
 
-std::vector<std::string> builtin_world_presets() {
-  std::vector<std::string> names;
-  for (const auto& preset : builtin_presets("world")) names.push_back(preset.name);
-  return names;
-}
+std::vector<std::string> builtin_world_presets() { return builtin_preset_names("world"); }
 
 }  // namespace sgdrive

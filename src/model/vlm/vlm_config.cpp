@@ -1,7 +1,6 @@
 #include "model/vlm/vlm_config.h"
 
 #include <cmath>
-#include <filesystem>
 
 #include "common/presets.h"
 
@@ -71,26 +70,14 @@ void read_config(ConfigReader& r, VlmConfig& c) {
 }
 
 VlmConfig load_vlm_config(const std::string& name_or_path) {
+  PresetJson source = load_preset_json("model", name_or_path, "model config");
+  ConfigReader reader(std::move(source.json), source.where);
   VlmConfig config;
-  for (const auto& preset : builtin_presets("model")) {
-    if (preset.name != name_or_path) continue;
-    ConfigReader reader(nlohmann::json::parse(preset.json), preset.name + ".json");
-    read_config(reader, config);
-    return config;
-  }
-  if (!std::filesystem::exists(name_or_path))
-    fail("unknown model config '{}' (built in: {}; or give a path to a JSON file)", name_or_path,
-         fmt::join(builtin_vlm_configs(), ", "));
-  ConfigReader reader = ConfigReader::from_file(name_or_path);
   read_config(reader, config);
   return config;
 }
 
-std::vector<std::string> builtin_vlm_configs() {
-  std::vector<std::string> names;
-  for (const auto& preset : builtin_presets("model")) names.push_back(preset.name);
-  return names;
-}
+std::vector<std::string> builtin_vlm_configs() { return builtin_preset_names("model"); }
 
 int64_t TensorSpec::numel() const {
   int64_t n = 1;

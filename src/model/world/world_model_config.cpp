@@ -1,7 +1,5 @@
 #include "model/world/world_model_config.h"
 
-#include <filesystem>
-
 #include "common/presets.h"
 
 namespace sgdrive::world_model {
@@ -148,26 +146,14 @@ void read_config(ConfigReader& r, WorldModelConfig& c) {
 }
 
 WorldModelConfig load_world_model_config(const std::string& name_or_path) {
+  PresetJson source = load_preset_json("world_model", name_or_path, "world-model config");
+  ConfigReader reader(std::move(source.json), source.where);
   WorldModelConfig config;
-  for (const auto& preset : builtin_presets("world_model")) {
-    if (preset.name != name_or_path) continue;
-    ConfigReader reader(nlohmann::json::parse(preset.json), preset.name + ".json");
-    read_config(reader, config);
-    return config;
-  }
-  if (!std::filesystem::exists(name_or_path))
-    fail("unknown world-model config '{}' (built in: {}; or give a path to a JSON file)", name_or_path,
-         fmt::join(builtin_world_model_configs(), ", "));
-  ConfigReader reader = ConfigReader::from_file(name_or_path);
   read_config(reader, config);
   return config;
 }
 
-std::vector<std::string> builtin_world_model_configs() {
-  std::vector<std::string> names;
-  for (const auto& preset : builtin_presets("world_model")) names.push_back(preset.name);
-  return names;
-}
+std::vector<std::string> builtin_world_model_configs() { return builtin_preset_names("world_model"); }
 
 std::vector<std::vector<QueryGroup>> fusion_key_groups(FusionMode mode, int layers) {
   using G = QueryGroup;

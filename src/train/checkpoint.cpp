@@ -1,0 +1,233 @@
+#include "train/checkpoint.h"
+
+#include <ATen/CPUGeneratorImpl.h>
+#include <c10/util/string_utils.h>
+#include <fmt/format.h>
+
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <unistd.h>
+
+#include "common/atomic_file.h"
+#include "common/config.h"
+#include "common/error.h"
+#include "model/vlm/safetensors.h"
+
+namespace sgdrive {
+namespace {
+
+namespace fs = std::filesystem;
+using vlm::Metadata;
+using vlm::TensorMap;
+
+constexpr const char* kStateFormat = "sgdrive-train-state";
+constexpr int kStateVersion = 1;
+
+// Module tensors (parameters, then buffers) by their module path.
+std::map<std::string, torch::Tensor> named_tensors(const torch::nn::Module& model) {
+  std::map<std::string, torch::Tensor> out;
+  for (const auto& p : model.named_parameters()) out[p.key()] = p.value();
+  for (const auto& b : model.named_buffers()) out[b.key()] = b.value();
+  return out;
+}
+
+// libtorch keys an optimizer's per-parameter state by the parameter's TensorImpl address
+// (torch/csrc/api/src/optim/adamw.cpp); mapping it back to the module path gives stable names.
+std::string state_key(const torch::Tensor& p) { return c10::guts::to_string(p.unsafeGetTensorImpl()); }
+
+std::map<std::string, std::string> parameter_names(const torch::nn::Module& model) {
+  std::map<std::string, std::string> by_key;
+  for (const auto& p : model.named_parameters()) by_key[state_key(p.value())] = p.key();
+  return by_key;
+}
+
+std::string hex(const torch::Tensor& bytes) {
+  const torch::Tensor b = bytes.contiguous();
+  const uint8_t* data = b.data_ptr<uint8_t>();
+  std::string out;
+  out.reserve(2 * b.numel());
+  for (int64_t i = 0; i < b.numel(); ++i) out += fmt::format("{:02x}", data[i]);
+  return out;
+}
+
+int hex_digit(char c) {
+  if (c >= '0' && c <= '9') return c - '0';
+  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+  return -1;
+}
+
+torch::Tensor unhex(const std::string& text, const std::string& where) {
+  require(text.size() % 2 == 0, "{}: 'torch_generator_state' is not a hex string", where);
+  torch::Tensor out = torch::empty({int64_t(text.size() / 2)}, torch::kUInt8);
+  uint8_t* data = out.data_ptr<uint8_t>();
+  for (size_t i = 0; i < text.size(); i += 2) {
+    const int hi = hex_digit(text[i]), lo = hex_digit(text[i + 1]);
+    require(hi >= 0 && lo >= 0, "{}: 'torch_generator_state' is not a hex string", where);
+    data[i / 2] = uint8_t(hi * 16 + lo);
+  }
+  return out;
+}
+
+at::Generator cpu_generator() { return at::detail::getDefaultCPUGenerator(); }
+
+std::string required_file(const std::string& dir, const std::string& name) {
+  const std::string path = (fs::path(dir) / name).string();
+  require(fs::is_regular_file(path), "checkpoint {}: missing {}", dir, name);
+  return path;
+}
+
+TensorMap optimizer_tensors(const torch::nn::Module& model, const torch::optim::AdamW& optimizer,
+                            Metadata& metadata) {
+  const std::map<std::string, std::string> names = parameter_names(model);
+  TensorMap tensors;
+  for (const auto& group : optimizer.param_groups())
+    for (const torch::Tensor& p : group.params()) {
+      auto it = optimizer.state().find(state_key(p));
+      if (it == optimizer.state().end()) continue;  // never updated: AdamW creates state lazily
+      const auto& s = static_cast<const torch::optim::AdamWParamState&>(*it->second);
+      require(!s.max_exp_avg_sq().defined(), "checkpoint: amsgrad state is not supported");
+      const std::string name = "optimizer." + names.at(state_key(p));
+      tensors[name + ".exp_avg"] = s.exp_avg();
+      tensors[name + ".exp_avg_sq"] = s.exp_avg_sq();
+      metadata[name + ".step"] = std::to_string(s.step());
+    }
+  return tensors;
+}
+
+void restore_optimizer(const std::string& path, const torch::nn::Module& model, torch::optim::AdamW& optimizer) {
+  const vlm::SafetensorsFile file(path);
+  const std::map<std::string, std::string> names = parameter_names(model);
+  size_t restored = 0;
+  for (auto& group : optimizer.param_groups())
+    for (const torch::Tensor& p : group.params()) {
+      const std::string name = "optimizer." + names.at(state_key(p));
+      auto step = file.metadata().find(name + ".step");
+      if (step == file.metadata().end()) continue;  // not updated before the checkpoint
+      auto state = std::make_unique<torch::optim::AdamWParamState>();
+      try {
+        state->step(std::stoll(step->second));
+      } catch (const std::exception&) {
+        fail("{}: metadata '{}.step' = '{}' is not an integer", path, name, step->second);
+      }
+      auto moment = [&](const std::string& suffix) {
+        torch::Tensor t = file.read(name + suffix, torch::kFloat32);
+        require(t.sizes() == p.sizes(), "{}: tensor '{}{}' has the wrong shape", path, name, suffix);
+        return t;
+      };
+      state->exp_avg(moment(".exp_avg"));
+      state->exp_avg_sq(moment(".exp_avg_sq"));
+      optimizer.state()[state_key(p)] = std::move(state);
+      ++restored;
+    }
+  require(restored * 2 == file.entries().size(), "{}: holds state of parameters the model does not optimise", path);
+}
+
+TrainState read_state(const std::string& path) {
+  ConfigReader reader = ConfigReader::from_file(path);
+  std::string format;
+  int version = 0;
+  std::string generator;
+  TrainState state;
+  reader.require("format", format);
+  require(format == kStateFormat, "{}: field 'format' = '{}': expected '{}'", path, format, kStateFormat);
+  reader.require("version", version);
+  require(version == kStateVersion, "{}: field 'version' = {}: expected {}", path, version, kStateVersion);
+  reader.require("step", state.step);
+  reader.require("samples_seen", state.samples_seen);
+  require(state.step >= 0 && state.samples_seen >= 0, "{}: 'step' and 'samples_seen' must be non-negative", path);
+  reader.require("torch_generator_state", generator);
+  reader.finish();
+  at::Generator gen = cpu_generator();
+  std::lock_guard<std::mutex> lock(gen.mutex());
+  try {
+    gen.set_state(unhex(generator, path));
+  } catch (const c10::Error&) {
+    fail("{}: 'torch_generator_state' is not a CPU generator state", path);
+  }
+  return state;
+}
+
+std::string state_json(const TrainState& state) {
+  at::Generator gen = cpu_generator();
+  std::lock_guard<std::mutex> lock(gen.mutex());
+  const nlohmann::json j = {{"format", kStateFormat},           {"version", kStateVersion},
+                            {"step", state.step},               {"samples_seen", state.samples_seen},
+                            {"torch_generator_state", hex(gen.get_state())}};
+  return j.dump(1) + "\n";
+}
+
+std::string step_folder(int64_t step) { return fmt::format("step-{:08d}", step); }
+
+}  // namespace
+
+std::string save_checkpoint(const std::string& run_dir, const torch::nn::Module& model,
+                            const torch::optim::AdamW& optimizer, const TrainState& state,
+                            const std::string& config_json) {
+  const fs::path run(run_dir);
+  const fs::path final_dir = run / step_folder(state.step);
+  const fs::path temp_dir = run / fmt::format(".{}.tmp-{}", step_folder(state.step), ::getpid());
+  fs::remove_all(temp_dir);
+  fs::create_directories(temp_dir);
+  TensorMap weights;
+  for (const auto& [name, t] : named_tensors(model)) weights[name] = t.detach();
+  vlm::write_safetensors((temp_dir / "model.safetensors").string(), weights, {{"format", "pt"}});
+  Metadata metadata{{"format", "pt"}};
+  const TensorMap moments = optimizer_tensors(model, optimizer, metadata);
+  vlm::write_safetensors((temp_dir / "optimizer.safetensors").string(), moments, metadata);
+  write_file_atomic((temp_dir / "state.json").string(), state_json(state));
+  write_file_atomic((temp_dir / "config.json").string(), config_json);
+  fs::remove_all(final_dir);
+  fs::rename(temp_dir, final_dir);
+  write_file_atomic((run / "latest").string(), step_folder(state.step) + "\n");
+  for (const auto& entry : fs::directory_iterator(run)) {
+    const std::string name = entry.path().filename().string();
+    if (entry.is_directory() && name.rfind("step-", 0) == 0 && entry.path() != final_dir) fs::remove_all(entry.path());
+  }
+  return final_dir.string();
+}
+
+bool has_checkpoint(const std::string& run_dir) { return fs::exists(fs::path(run_dir) / "latest"); }
+
+std::string latest_checkpoint(const std::string& run_dir) {
+  const fs::path latest = fs::path(run_dir) / "latest";
+  require(fs::is_regular_file(latest), "{}: not a training run (no 'latest' checkpoint file)", run_dir);
+  std::string name = read_file(latest.string());
+  while (!name.empty() && std::isspace(uint8_t(name.back()))) name.pop_back();
+  require(name.rfind("step-", 0) == 0 && name.find('/') == std::string::npos, "{}: garbled (names '{}')",
+          latest.string(), name);
+  const fs::path dir = fs::path(run_dir) / name;
+  require(fs::is_directory(dir), "{}: names checkpoint '{}', which is missing", latest.string(), dir.string());
+  return dir.string();
+}
+
+void load_model_weights(const std::string& checkpoint_dir, torch::nn::Module& model) {
+  const std::string path = required_file(checkpoint_dir, "model.safetensors");
+  const vlm::SafetensorsFile file(path);
+  const std::map<std::string, torch::Tensor> tensors = named_tensors(model);
+  for (const auto& [name, entry] : file.entries())
+    require(tensors.count(name), "{}: tensor '{}' is not in the model", path, name);
+  torch::NoGradGuard no_grad;
+  for (const auto& [name, t] : tensors) {
+    require(file.entries().count(name), "{}: missing tensor '{}'", path, name);
+    const torch::Tensor value = file.read(name, t.scalar_type());
+    require(value.sizes() == t.sizes(), "{}: tensor '{}' has the wrong shape", path, name);
+    t.copy_(value);
+  }
+}
+
+std::string checkpoint_config(const std::string& checkpoint_dir) {
+  return read_file(required_file(checkpoint_dir, "config.json"));
+}
+
+TrainState load_checkpoint(const std::string& run_dir, torch::nn::Module& model, torch::optim::AdamW& optimizer) {
+  const std::string dir = latest_checkpoint(run_dir);
+  const std::string state_path = required_file(dir, "state.json");
+  const std::string optimizer_path = required_file(dir, "optimizer.safetensors");
+  load_model_weights(dir, model);
+  restore_optimizer(optimizer_path, model, optimizer);
+  return read_state(state_path);
+}
+
+}  // namespace sgdrive
