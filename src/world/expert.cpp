@@ -21,8 +21,8 @@ constexpr double kJerkRelease = 8.0;         // m/s^3, letting off the brake
 constexpr double kJerkDown = 5.0;            // m/s^3, ordinary braking onset
 constexpr double kStopLineClearance = 1.0;   // m, front bumper to the stop line when standing
 // Left turns: extra inset per unit curvature for the scorer's tracker lag (m^2), and its cap (m).
-constexpr double kTrackerLagArea = 6.0;
-constexpr double kMaxLeftTurnInset = 1.4;
+constexpr double kTrackerLagArea = 9.0;
+constexpr double kMaxLeftTurnInset = 2.0;
 
 double draw(Rng& rng, double lo, double hi) { return rng.uniform(lo, hi); }
 
@@ -169,11 +169,84 @@ double limit_jerk(double wanted, double current, const DriverStyle& st) {
   return std::clamp(std::clamp(wanted, current - down * kStepSeconds, current + up * kStepSeconds), -st.max_decel, st.max_accel);
 }
 
+// NAVSIM's TTC (navsim.md §5) moves the footprint straight along the heading at constant speed,
+// 0, 0.3, 0.6 and 0.9 s ahead, and fails on any actor it meets that is not behind the rear axle.
+// In a turn that projection sweeps across the neighbouring lanes, so a confident human who would
+// crowd a car turning beside, ahead of or towards it holds back instead: the expert checks the
+// same projection, with a margin, from the poses it will reach along its path in the next
+// seconds at its current speed, against every body moved as it will move: drivers along their
+// own paths at their speed (a car turning across the ego's nose), the others at their velocity.
+constexpr double kProjectionHorizons[] = {0.3, 0.6, 0.9};  // s (navsim.md §5 TTC)
+constexpr double kLookAheadTimes[] = {0.0, 0.5, 1.0, 1.5};  // s, when the ego gets there
+constexpr double kProjectionMargin = 0.3;                   // m around the ego's box
+constexpr double kBehindAngle = 5 * M_PI / 6;               // the scorer's "behind" (§5)
+
+// Whether the projection from `pose` (rear axle at speed v, `after` seconds from now) is clear.
+bool projection_clear(const Driver& ego, const SE2& pose, double v, double after, const TrafficScene& scene,
+                      const std::vector<Driver>& drivers) {
+  OrientedBox own = ego.box_at(pose);
+  own.length += 2 * kProjectionMargin, own.width += 2 * kProjectionMargin;
+  Vec2 forward = unit(pose.heading), c = own.center.position();
+  double reach = v * (after + kProjectionHorizons[2]) + own.length + 6.0;  // + the largest half body
+  Bounds area{c.x - reach, c.y - reach, c.x + reach, c.y + reach};
+  std::vector<int> near;
+  scene.grid.query(area, near);
+  for (int index : near) {
+    const Body& body = scene.bodies[size_t(index)];
+    if (body.owner == ego.id) continue;
+    for (double dt : kProjectionHorizons) {
+      OrientedBox moved = own, other = body.box;
+      moved.center = SE2(c + forward * (v * dt), own.center.heading);
+      double ahead = after + dt;
+      if (body.owner >= 0) {
+        const Driver& d = drivers[size_t(body.owner)];
+        other = d.box_at(offset_pose(d.path, d.lateral, std::min(d.s + d.v * ahead, d.path.length())));
+      } else if (body.extrapolate) {
+        other.center = SE2(body.box.center.position() + body.velocity * ahead, body.box.center.heading);
+      }
+      if (!moved.overlaps(other)) continue;
+      Vec2 offset = other.center.position() - pose.position();
+      if (std::abs(wrap_angle(std::atan2(offset.y, offset.x) - pose.heading)) <= kBehindAngle) return false;
+    }
+  }
+  return true;
+}
+
+// Whether the projections from the poses reached at speed v along the path are all clear.
+bool projection_clear_at(const Driver& ego, double v, const TrafficScene& scene, const std::vector<Driver>& drivers) {
+  for (double after : kLookAheadTimes) {
+    SE2 pose = after == 0 ? ego.pose : offset_pose(ego.path, ego.lateral, ego.s + v * after);
+    if (!projection_clear(ego, pose, v, after, scene, drivers)) return false;
+  }
+  return true;
+}
+
+// Caps the wanted acceleration so the TTC projection stays clear: no throttle into a blocked
+// projection, else slowing within kProjectionResponse to the highest of a few lower speeds that
+// clears it (a car crowding the ego's nose is let ahead).
+constexpr double kProjectionSpeedFactors[] = {0.85, 0.7, 0.55, 0.4, 0.25};
+constexpr double kProjectionResponse = 1.0;  // s
+double projection_limit(const Driver& ego, double wanted, const TrafficScene& scene,
+                        const std::vector<Driver>& drivers) {
+  if (ego.v <= 0) return wanted;
+  if (wanted > 0 && !projection_clear_at(ego, ego.v + wanted * kProjectionResponse, scene, drivers)) wanted = 0;
+  if (projection_clear_at(ego, ego.v, scene, drivers)) return wanted;
+  double target = 0;
+  for (double f : kProjectionSpeedFactors)
+    if (projection_clear_at(ego, f * ego.v, scene, drivers)) {
+      target = f * ego.v;
+      break;
+    }
+  return std::min(wanted, std::max((target - ego.v) / kProjectionResponse, -ego.style.max_decel));
+}
+
 }  // namespace
 
-void Expert::decide(Driver& ego, const DriverView& view, const JunctionManager& junctions, const TrafficScene& scene) {
+void Expert::decide(Driver& ego, const DriverView& view, const JunctionManager& junctions, const TrafficScene& scene,
+                    const std::vector<Driver>& drivers) {
   bool refused = view.request && junctions.refused(ego.id, view.request->connector);
-  ego.a = limit_jerk(wanted_acceleration(ego, view, refused), ego.a, ego.style);
+  double wanted = projection_limit(ego, wanted_acceleration(ego, view, refused), scene, drivers);
+  ego.a = limit_jerk(wanted, ego.a, ego.style);
   if (ego.v <= 0 && ego.a < 0) ego.a = 0;  // standing: the brake holds, no negative creep
 
   const Leader& l = view.leader;
@@ -221,9 +294,13 @@ void Expert::advance(Driver& ego) {
   // or oncoming road, their outside the exit road's kerb, and NAVSIM's tracker, starting every
   // scene with straight wheels (navsim.md §3.4), runs wide of a logged turn by about the
   // steering it must build up (~1.3 m at R = 10 m); so they centre the front corners and add a
-  // margin for that lag.
+  // margin for that lag: in junction turns only (on a road's own bends it would pull the rear axle
+  // into the neighbouring lane), fading as the nose reaches the straight exit so the body
+  // is back on the lane centre before its rear corner passes the junction mouth.
   double kappa = ego.path.curvature_at(s);
-  double inside = kappa > 0 ? std::min(kappa * (ego.front * ego.front / 2 + kTrackerLagArea), kMaxLeftTurnInset)
+  double lag = ego.path.element_at(s).node.is_connector ? kTrackerLagArea : 0.0;
+  double kappa_lag = std::min(kappa, ego.path.curvature_at(s + ego.front));
+  double inside = kappa > 0 ? std::min(kappa * ego.front * ego.front / 2 + std::max(kappa_lag, 0.0) * lag, kMaxLeftTurnInset)
                             : kappa * ego.front * ego.front / 4;
   double error = pr.lateral - ego.lateral.offset_at(s) - inside;
   double heading_error = wrap_angle(ego.pose.heading - ego.path.heading_at(s) - std::atan(ego.lateral.slope_at(s)));

@@ -26,7 +26,9 @@ struct ExpertConfig {
   double min_gap_min = 2.5, min_gap_max = 4.0;                // m, standing distance to a leader
   double max_accel_min = 1.2, max_accel_max = 1.8;            // m/s^2
   double comfort_decel_min = 1.6, comfort_decel_max = 2.4;    // m/s^2
-  double lateral_accel_min = 1.4, lateral_accel_max = 2.2;    // m/s^2 in curves
+  // m/s^2 in curves: turns slow enough that NAVSIM's tracker, starting every scene with straight
+  // wheels (navsim.md §3.4), keeps the logged turn inside the drivable area.
+  double lateral_accel_min = 1.0, lateral_accel_max = 1.5;
   double straight_weight = 2.0;  // route choice at junctions: straight vs each turn
 };
 
@@ -38,8 +40,10 @@ class Expert {
 
   // Puts the ego on `lane` at rear-axle arc length s, standing, with a route ahead.
   void start(Driver& ego, const LaneGraph& graph, MapId lane, double s);
-  // Acceleration and lateral plan for this step.
-  void decide(Driver& ego, const DriverView& view, const JunctionManager& junctions, const TrafficScene& scene);
+  // Acceleration and lateral plan for this step; `drivers` (the ego included) are the bodies'
+  // owners, whose paths predict where they go.
+  void decide(Driver& ego, const DriverView& view, const JunctionManager& junctions, const TrafficScene& scene,
+              const std::vector<Driver>& drivers);
   // Steers and moves the bicycle by one step; keeps >= 30 route blocks ahead.
   void advance(Driver& ego);
 

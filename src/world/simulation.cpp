@@ -192,7 +192,7 @@ void World::step() {
   }
   junctions_.update(t_, occupied, requests);
 
-  expert_.decide(drivers_[kEgo], views[kEgo], junctions_, scene);
+  expert_.decide(drivers_[kEgo], views[kEgo], junctions_, scene, drivers_);
   std::set<MapId> claimed;
   for (size_t i = 1; i < drivers_.size(); ++i) npc_decide(drivers_[i], views[i], junctions_, scene, config_.npc, npc_rng_, claimed);
   expert_.advance(drivers_[kEgo]);

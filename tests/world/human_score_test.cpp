@@ -17,7 +17,7 @@ namespace sgdrive {
 namespace {
 
 struct HumanRecord {
-  int scenes = 0, log_off_road = 0, collisions = 0, off_road = 0;
+  int scenes = 0, log_off_road = 0, collisions = 0, off_road = 0, too_close = 0;
 };
 
 const HumanRecord& record() {
@@ -44,10 +44,11 @@ const HumanRecord& record() {
       const PdmSubScores s = score_proposals(cache, {scene.future_trajectory()}).proposals.at(0).sub;
       r.collisions += s.no_collision < 1;
       r.off_road += s.drivable_area < 1;
+      r.too_close += s.time_to_collision < 1;
     }
     std::filesystem::remove(path);
-    std::printf("human: %d scenes, logged off-road %d, simulated: at-fault collisions %d, off-road %d\n", r.scenes,
-                r.log_off_road, r.collisions, r.off_road);
+    std::printf("human: %d scenes, logged off-road %d, simulated: at-fault collisions %d, off-road %d, TTC %d\n",
+                r.scenes, r.log_off_road, r.collisions, r.off_road, r.too_close);
     return r;
   }();
   return r;
@@ -65,6 +66,10 @@ TEST(HumanScore, SimulatedFutureIsMostlyCompliant) {
   EXPECT_LE(r.collisions, r.scenes * 0.02);
   EXPECT_LE(r.off_road, r.scenes * 0.08);
 }
+
+// The expert keeps NAVSIM's straight-ahead TTC projection (navsim.md §5) clear of the cars
+// beside and across its turns, so the human fails TTC about as rarely as NAVSIM's (~0.98).
+TEST(HumanScore, SimulatedFutureRarelyClosesIn) { EXPECT_LE(record().too_close, record().scenes * 0.05); }
 
 }  // namespace
 }  // namespace sgdrive
