@@ -13,25 +13,13 @@
 #include "metrics/pdm_closed.h"
 #include "metrics/scorer.h"
 #include "world/generate.h"
-#include "world/simulation.h"
-#include "world/town.h"
 
 namespace sgdrive {
 namespace {
 
 // One generated scene with traffic: 14 frames of a simulated log in a default town.
 const Scene& scene() {
-  static Scene s = [] {
-    Scene scene;
-    scene.map = generate_town(TownConfig{}, 4242, "bench-town");
-    SimulationConfig config;
-    config.duration_s = Scene::kNumFrames * 0.5;
-    config.warmup_s = 2;
-    SimulatedLog log = simulate_log(*scene.map, config, Rng(17));
-    for (int k = 0; k < Scene::kNumFrames; ++k) scene.frames.push_back(record_frame(log.frames.at(k), make_token(k), 80));
-    scene.metadata.token = scene.current().token;
-    return scene;
-  }();
+  static Scene s = simulated_scene(4242, "bench-town", 17);
   return s;
 }
 

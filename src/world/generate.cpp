@@ -197,4 +197,16 @@ GenerateSummary generate_dataset(const WorldPreset& preset, const std::string& o
   return summary;
 }
 
+Scene simulated_scene(uint64_t town_seed, const std::string& town_name, uint64_t log_seed) {
+  Scene scene;
+  scene.map = generate_town(TownConfig{}, town_seed, town_name);
+  SimulationConfig config;
+  config.duration_s = Scene::kNumFrames * 0.5;
+  config.warmup_s = 2;
+  SimulatedLog log = simulate_log(*scene.map, config, Rng(log_seed));
+  for (int k = 0; k < Scene::kNumFrames; ++k) scene.frames.push_back(record_frame(log.frames.at(k), make_token(k), 80));
+  scene.metadata.token = scene.current().token;
+  return scene;
+}
+
 }  // namespace sgdrive

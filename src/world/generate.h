@@ -7,6 +7,7 @@
 #include <string>
 
 #include "scene/frame.h"
+#include "scene/scene.h"
 #include "world/preset.h"
 #include "world/snapshot.h"
 
@@ -34,5 +35,9 @@ Frame record_frame(const WorldSnapshot& snapshot, const std::string& token, doub
 
 // 16 lower-case hex characters, like OpenScene's tokens.
 std::string make_token(uint64_t seed);
+
+// One scene without sensors, for tests and benchmarks: the first 14 frames (4 history + 10 future)
+// of a log simulated from `log_seed` in a default town generated from `town_seed`.
+Scene simulated_scene(uint64_t town_seed, const std::string& town_name, uint64_t log_seed);
 
 }  // namespace sgdrive

@@ -8,8 +8,6 @@
 #include "metrics/pdm_closed.h"
 #include "metrics/scorer.h"
 #include "world/generate.h"
-#include "world/simulation.h"
-#include "world/town.h"
 
 namespace sgdrive {
 namespace {
@@ -89,17 +87,7 @@ TEST(Agents, FactoryKnowsItsNames) {
 }
 
 // A scene of a simulated log in a generated town (traffic, a route, a map).
-Scene generated_scene() {
-  Scene scene;
-  scene.map = generate_town(TownConfig{}, 4242, "agents-town");
-  SimulationConfig config;
-  config.duration_s = Scene::kNumFrames * 0.5;
-  config.warmup_s = 2;
-  SimulatedLog log = simulate_log(*scene.map, config, Rng(17));
-  for (int k = 0; k < Scene::kNumFrames; ++k) scene.frames.push_back(record_frame(log.frames.at(k), make_token(k), 80));
-  scene.metadata.token = scene.current().token;
-  return scene;
-}
+Scene generated_scene() { return simulated_scene(4242, "agents-town", 17); }
 
 TEST(PdmClosedAgent, SubmitsTheCachedReferenceEveryHalfSecond) {
   PdmClosedAgent agent;
