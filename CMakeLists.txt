@@ -52,9 +52,9 @@ sgdrive_library(sgdrive_scene scene sgdrive_geometry SQLite::SQLite3)
 sgdrive_library(sgdrive_world world sgdrive_scene)
 sgdrive_library(sgdrive_metrics metrics sgdrive_scene)
 sgdrive_library(sgdrive_agents agents sgdrive_metrics)
-sgdrive_library(sgdrive_report report sgdrive_scene PkgConfig::CAIRO)
+sgdrive_library(sgdrive_report report sgdrive_scene sgdrive_features PkgConfig::CAIRO)
 # Model inputs and training targets from a Scene (sgdrive.md §2, §6): torch-free.
-sgdrive_library(sgdrive_features features sgdrive_scene)
+sgdrive_library(sgdrive_features features sgdrive_scene sgdrive_text)  # text: the InternVL system prompt
 # Text side of the VLM (tokenizer, prompt template): torch-free, so `sgdrive tokenize` and its tests
 # build fast.
 find_package(ICU REQUIRED COMPONENTS uc)
@@ -74,8 +74,9 @@ function(sgdrive_torch_target name)
   target_precompile_headers(${name} REUSE_FROM sgdrive_model)
 endfunction()
 
-# Training (optimiser, schedules, checkpoints, the ego-MLP baseline): a torch target like model/.
-sgdrive_library(sgdrive_train train sgdrive_model sgdrive_agents sgdrive_features ${TORCH_LIBRARIES})
+# Training (optimiser, schedules, checkpoints, the ego-MLP baseline, the world figure of a run): a
+# torch target like model/.
+sgdrive_library(sgdrive_train train sgdrive_model sgdrive_agents sgdrive_features sgdrive_report ${TORCH_LIBRARIES})
 target_precompile_headers(sgdrive_train REUSE_FROM sgdrive_model)
 
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/cli/*.cpp)
@@ -107,7 +108,7 @@ if(SGDRIVE_TESTS)
   sgdrive_tests(report sgdrive_report)
   sgdrive_tests(features sgdrive_features sgdrive_world)
   sgdrive_tests(text sgdrive_text)
-  foreach(dir vlm vlm_io world_model)  # the network; its checkpoint files and image preprocessing; the world model
+  foreach(dir vlm vlm_io world_model planner)  # the network; its checkpoint files and image preprocessing; the world model; the planner
     sgdrive_tests(${dir} sgdrive_model)
     if(TARGET test_${dir})
       sgdrive_torch_target(test_${dir})

@@ -1,7 +1,7 @@
 // One interface for every planner (DESIGN.md agents/). An agent sees only what NAVSIM gives it
 // (navsim.md §1): 4 frames of ego status relative to the current pose, the driving command and the
-// sensors it asked for. Agents that need more (the human replays the log) declare themselves
-// privileged and get the whole Scene instead.
+// sensors it asked for. Agents that need more (the human replays the log, PDM-Closed reads the map
+// and the true agents) declare themselves privileged and get the whole Scene and its metric cache.
 #pragma once
 
 #include <array>
@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "common/error.h"
+#include "metrics/metric_cache.h"
 #include "scene/dataset.h"
 #include "scene/scene.h"
 
@@ -50,19 +51,28 @@ class Agent {
   virtual std::string name() const = 0;
   // Sensors the evaluator loads for the history frames.
   virtual SensorRequest sensors() const { return SensorRequest::none(); }
-  // Privileged agents read the whole scene (future included) through plan_privileged().
+  // Privileged agents read the whole scene (future included) and its metric cache (navsim.md §8,
+  // with PDM-Closed's reference) through plan_privileged().
   virtual bool privileged() const { return false; }
   // 8 poses at 0.5 s in the current ego frame (navsim.md §1). Must be thread-safe: the evaluator
   // plans many scenes at once.
   virtual Trajectory plan(const AgentInput& input) const = 0;
-  virtual Trajectory plan_privileged(const Scene& scene) const {
+  virtual Trajectory plan_privileged(const Scene& scene, const MetricCache& cache) const {
     fail("agent '{}' is not privileged: it plans from AgentInput only", name());
   }
 };
 
-// The trajectory of `agent` for `scene`, through the door its privilege allows.
+// The trajectory of `agent` for `scene`, through the door its privilege allows; `cache` is the
+// scene's metric cache, the one it is scored with.
+inline Trajectory plan_scene(const Agent& agent, const Scene& scene, const MetricCache& cache) {
+  return agent.privileged() ? agent.plan_privileged(scene, cache) : agent.plan(agent_input(scene));
+}
+
+// For callers without a metric cache: agents that are not privileged.
 inline Trajectory plan_scene(const Agent& agent, const Scene& scene) {
-  return agent.privileged() ? agent.plan_privileged(scene) : agent.plan(agent_input(scene));
+  require(!agent.privileged(), "scene {}: agent '{}' is privileged and needs the scene's metric cache",
+          scene.metadata.token, agent.name());
+  return agent.plan(agent_input(scene));
 }
 
 }  // namespace sgdrive

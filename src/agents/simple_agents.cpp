@@ -3,7 +3,6 @@
 #include <cmath>
 
 #include "common/error.h"
-#include "metrics/metric_cache.h"
 #include "metrics/pdm_closed.h"
 
 namespace sgdrive {
@@ -18,7 +17,7 @@ Trajectory HumanAgent::plan(const AgentInput& input) const {
   fail("scene {}: the human agent replays the log and needs the scene (privileged)", input.token);
 }
 
-Trajectory HumanAgent::plan_privileged(const Scene& scene) const {
+Trajectory HumanAgent::plan_privileged(const Scene& scene, const MetricCache&) const {
   require(int(scene.frames.size()) >= Scene::kCurrentFrame + 1 + kNumPoses,
           "scene {}: {} frames, the human trajectory needs {} future frames", scene.metadata.token,
           scene.frames.size(), kNumPoses);
@@ -39,12 +38,12 @@ Trajectory PdmClosedAgent::plan(const AgentInput& input) const {
        input.token);
 }
 
-Trajectory PdmClosedAgent::plan_privileged(const Scene& scene) const {
-  // The reference does not depend on the version: PDM-Closed scores against its own forecast.
-  MetricCache cache = build_metric_cache(scene, NavsimVersion::v1);
-  add_pdm_closed_reference(scene, cache);
+Trajectory PdmClosedAgent::plan_privileged(const Scene& scene, const MetricCache& cache) const {
+  // The cache's reference, built once per scene (add_pdm_closed_reference): it does not depend on
+  // the NAVSIM version, PDM-Closed scores against its own forecast (§9).
   const std::vector<EgoState>& states = cache.reference_trajectory;
-  require(!states.empty(), "scene {}: PDM-Closed found no reference trajectory", scene.metadata.token);
+  require(states.size() == size_t(kPdmClosedStates), "scene {}: the metric cache holds no PDM-Closed reference",
+          scene.metadata.token);
   const int stride = int(std::lround(kInterval_s / 0.1));  // the reference is at 0.1 s (§8)
   const SE2& origin = scene.current().ego.pose;
   Trajectory t;

@@ -15,7 +15,7 @@ class HumanAgent : public Agent {
   std::string name() const override { return "human"; }
   bool privileged() const override { return true; }
   Trajectory plan(const AgentInput& input) const override;  // Error: needs the scene
-  Trajectory plan_privileged(const Scene& scene) const override;
+  Trajectory plan_privileged(const Scene& scene, const MetricCache& cache) const override;
 };
 
 // NAVSIM's ConstantVelocityAgent: straight ahead along the current heading at the current speed
@@ -26,8 +26,9 @@ class ConstantVelocityAgent : public Agent {
   Trajectory plan(const AgentInput& input) const override;
 };
 
-// NAVSIM's PDMClosedAgent (navsim.md §9): the metric cache's PDM-Closed reference trajectory,
-// sampled at its 0.5 s states (indices 5, 10, ..., 40 of 0.1 s) in the current ego frame.
+// NAVSIM's PDMClosedAgent (navsim.md §9): the metric cache's PDM-Closed reference trajectory
+// (add_pdm_closed_reference must have filled it; an Error otherwise), sampled at its 0.5 s states
+// (indices 5, 10, ..., 40 of 0.1 s) in the current ego frame.
 // Privileged: it reads the map (route centerline, drivable area) and the current annotations of
 // every object, which AgentInput does not carry. Its EP against itself is 1 by construction.
 class PdmClosedAgent : public Agent {
@@ -35,7 +36,7 @@ class PdmClosedAgent : public Agent {
   std::string name() const override { return "pdm_closed"; }
   bool privileged() const override { return true; }
   Trajectory plan(const AgentInput& input) const override;  // Error: needs the scene
-  Trajectory plan_privileged(const Scene& scene) const override;
+  Trajectory plan_privileged(const Scene& scene, const MetricCache& cache) const override;
 };
 
 // "human", "pdm_closed" or "constant_velocity"; anything else is an Error listing the known names.

@@ -1,8 +1,9 @@
 // sgdrive bench: throughput and latency figures (DESIGN.md). `bench vlm`: the InternVL3 network
-// with random weights.
+// with random weights; `bench plan`: one SGDrive inference frame, stage by stage (sgdrive.md §10).
 #include <memory>
 
 #include "cli/commands.h"
+#include "model/sgdrive_bench.h"
 #include "model/vlm/bench.h"
 
 namespace sgdrive::cli {
@@ -25,6 +26,28 @@ void add_bench(CLI::App& app) {
   cmd->add_option("--out", vlm->out, "Write the figures as JSON here");
   cmd->callback([vlm] {
     int status = vlm::run_vlm_bench(*vlm);
+    if (status != 0) throw CLI::RuntimeError(status);
+  });
+
+  auto plan = std::make_shared<PlanBenchOptions>();
+  cmd = bench->add_subcommand("plan", "One SGDrive inference frame with random weights on the CPU (sgdrive.md §10): "
+                                      "ms and share of ViT, query encoder, prefill, query extraction, planner "
+                                      "context and each DDIM step; token count, sgemm-bound estimate, peak RSS");
+  cmd->add_option("--config", plan->config, "SGDrive config: tiny, sgdrive-2b or a JSON file")->capture_default_str();
+  cmd->add_option("--threads", plan->threads, "Intra-op threads (0 = libtorch's default)");
+  cmd->add_option("--repeats", plan->repeats, "Timed frames (the fastest is shown)")->capture_default_str();
+  cmd->add_option("--warmup", plan->warmup, "Run one untimed frame first")->capture_default_str();
+  cmd->add_option("--tiles-per-frame", plan->tiles_per_frame,
+                  "Tiles per camera frame (0 = the config's tiling of a 1920x1080 frame)")->capture_default_str();
+  cmd->add_option("--vit-tiles", plan->vit_tiles,
+                  "Tiles actually run through the ViT, its time scaled to the frame's tiles (0 = all)")
+      ->capture_default_str();
+  cmd->add_option("--text-tokens", plan->text_tokens, "Prompt tokens that are neither image rows nor queries")
+      ->capture_default_str();
+  cmd->add_option("--seed", plan->seed, "Seed of the random weights and inputs");
+  cmd->add_option("--out", plan->out, "Write the figures as JSON here");
+  cmd->callback([plan] {
+    int status = run_plan_bench(*plan);
     if (status != 0) throw CLI::RuntimeError(status);
   });
 }

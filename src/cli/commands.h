@@ -3,6 +3,11 @@
 
 #include <CLI/CLI.hpp>
 
+#include <memory>
+#include <string>
+
+#include "agents/agent.h"
+
 namespace sgdrive::cli {
 
 void add_generate(CLI::App& app);
@@ -13,6 +18,7 @@ void add_evaluate(CLI::App& app);
 void add_tokenize(CLI::App& app);
 void add_train(CLI::App& app);
 void add_bench(CLI::App& app);
+void add_plan(CLI::App& app);
 
 // Shared by generate and demo: prints what was generated.
 struct GenerateRequest {
@@ -23,5 +29,20 @@ struct GenerateRequest {
 };
 void run_generate(const GenerateRequest& request);
 void print_dataset_info(const std::string& path);
+
+// Shared by evaluate, plan and demo: an agent by name (human, constant_velocity, pdm_closed,
+// ego_mlp, sgdrive), learned ones from their run folder.
+std::unique_ptr<Agent> make_agent(const std::string& name, const std::string& checkpoint);
+
+struct EvaluateRequest {
+  std::string data;
+  std::string split = "test";
+  std::string agent;
+  std::string checkpoint;  // the run of a learned agent
+  std::string metric = "pdms";
+  std::string out;         // per-scene CSV; the summary JSON goes beside it
+  int threads = 0;
+};
+void run_evaluate(const EvaluateRequest& request);
 
 }  // namespace sgdrive::cli

@@ -1,60 +1,212 @@
-// sgdrive demo: the main job on the embedded default data set. For now: generate the tiny data
-// set, draw a few scenes and summarise the data (later stages extend it with training,
-// evaluation and the report).
+// sgdrive demo: the main job on the embedded default data (issue 6). Generate the synthetic data
+// set → train the ego-status MLP → SGDrive stage 1 (world) → cache the query states → stage 2
+// (planner) → evaluate every agent on the test split with PDMS and EPDMS → a report (Markdown
+// plus PNGs: score tables, training curves, bird's-eye figures with the planned trajectories).
+// Every step keeps its output in OUT/, and a rerun of the demo continues where one stopped.
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include <filesystem>
 
 #include "cli/commands.h"
+#include "common/atomic_file.h"
+#include "common/error.h"
 #include "common/image.h"
+#include "common/presets.h"
 #include "report/bev.h"
+#include "report/markdown.h"
+#include "report/plot.h"
 #include "scene/dataset.h"
+#include "train/ego_mlp_agent.h"
+#include "train/sgdrive_agent.h"
+#include "train/world_train.h"
 
 namespace sgdrive::cli {
 namespace {
 
+namespace fs = std::filesystem;
+
 struct DemoRequest {
   std::string out = "out/demo";
-  std::string preset = "tiny";
+  std::string preset = "tiny";  // demo preset: tiny (≤ 15 min on 2 cores) or bench (the README's figures)
+  std::string data;             // an existing data set instead of the preset's generated one
+  std::string config;           // an SGDrive run config (configs/sgdrive/ name or file) instead of the preset's
   int threads = 0;
   int figures = 3;
 };
 
-void run_demo(const DemoRequest& request) {
-  std::filesystem::create_directories(request.out + "/figures");
-  std::string data_path = request.out + "/data.sqlite";
-  fmt::print("== 1/3 generate the '{}' synthetic data set\n", request.preset);
-  run_generate({request.preset, data_path, -1, request.threads});
+// What a demo preset runs: the world preset and the SGDrive run config (configs/sgdrive/).
+struct DemoPlan {
+  std::string world, sgdrive;
+};
+DemoPlan demo_plan(const std::string& preset) {
+  if (preset == "tiny") return {"tiny", "tiny"};
+  if (preset == "bench") return {"tiny", "tiny-bench"};
+  fail("--preset '{}': expected tiny or bench", preset);
+}
 
-  fmt::print("\n== 2/3 figures\n");
-  Dataset data(data_path);
-  std::vector<std::string> tokens = data.scene_tokens("test");
-  if (tokens.empty()) tokens = data.scene_tokens("train");
-  SensorRequest sensors{{"cam_f0"}, false, {Scene::kCurrentFrame}};
-  for (int i = 0; i < request.figures && !tokens.empty(); ++i) {
-    const std::string& token = tokens[i * tokens.size() / request.figures];
-    std::string path = fmt::format("{}/figures/scene-{}.png", request.out, token);
-    write_png(path, render_scene_figure(data.scene(token, sensors)));
-    fmt::print("wrote {}\n", path);
+// The agents of the comparison, in table order, with their run folder (empty: none).
+struct DemoAgent {
+  std::string name, checkpoint;
+};
+
+void step(int index, const std::string& what) { fmt::print("\n== {}/7 {}\n", index, what); }
+
+std::string eval_path(const std::string& out, const std::string& agent, const std::string& metric) {
+  return fmt::format("{}/eval/{}-{}.csv", out, agent, metric);
+}
+
+// The training curves of one run log as a PNG; returns its file name inside OUT/figures.
+std::string plot_run(const std::string& out, const std::string& log, const std::string& name,
+                     const std::vector<std::string>& keys, bool log_y) {
+  const std::string file = "figures/" + name + ".png";
+  PlotOptions options;
+  options.title = name;
+  options.x_label = "step";
+  options.y_label = "loss";
+  options.log_y = log_y;
+  write_png(out + "/" + file, plot_lines(read_jsonl_series(log, keys), options));
+  return file;
+}
+
+std::string trajectory_json(const Trajectory& t) {
+  std::string s;
+  for (const SE2& p : t.poses) s += fmt::format("{}({:.2f}, {:.2f})", s.empty() ? "" : " ", p.x, p.y);
+  return s;
+}
+
+// Bird's-eye figures of a few test scenes with every learned agent's plan beside the log.
+std::vector<std::string> scene_figures(const std::string& out, const Dataset& data, const std::vector<DemoAgent>& agents,
+                                       int count) {
+  std::vector<std::unique_ptr<Agent>> planners;
+  for (const DemoAgent& a : agents)
+    if (!a.checkpoint.empty()) planners.push_back(make_agent(a.name, a.checkpoint));
+  const std::vector<uint32_t> colours = {0x1f77b4, 0xd62728, 0x9467bd};
+  std::vector<std::string> files;
+  const std::vector<std::string> tokens = data.scene_tokens("test");
+  for (int i = 0; i < count && !tokens.empty(); ++i) {
+    const std::string& token = tokens[size_t(i) * tokens.size() / size_t(count)];
+    SensorRequest sensors{{"cam_f0"}, false, {0, 1, 2, 3}};
+    const Scene scene = data.scene(token, sensors);
+    std::vector<BevTrajectory> extra;
+    for (size_t k = 0; k < planners.size(); ++k)
+      extra.push_back({plan_scene(*planners[k], scene), planners[k]->name(), colours[k % colours.size()]});
+    files.push_back("figures/scene-" + token + ".png");
+    write_png(out + "/" + files.back(), render_scene_figure(scene, {}, extra));
   }
+  return files;
+}
 
-  fmt::print("\n== 3/3 data set summary\n");
-  print_dataset_info(data_path);
-  fmt::print("\ndemo output: {}\n", request.out);
+void write_report(const std::string& out, const std::string& data_path, const std::vector<DemoAgent>& agents,
+                  const WorldTrainReport& world, int figures) {
+  std::string md = "# sgdrive demo\n\nData: `" + data_path + "`, test split. Scores × 100 (NAVSIM's sub-scores).\n";
+  for (const std::string metric : {"pdms", "epdms"}) {
+    std::vector<ScoreEntry> entries;
+    for (const DemoAgent& a : agents) entries.push_back({a.name, eval_path(out, a.name, metric)});
+    for (ScoreEntry& e : entries) e.summary_path = fs::path(e.summary_path).replace_extension(".json").string();
+    md += "\n## " + std::string(metric == "pdms" ? "PDMS (NAVSIM v1.1)" : "EPDMS (NAVSIM v2)") + "\n\n" +
+          score_table(entries) + "\n";
+  }
+  md += "\n## Stage-1 world heads on the test split\n\nModel vs trivial baselines (all-free occupancy, no "
+        "detections, the train split's mean goal).\n\n";
+  std::map<std::string, double> model, baseline;
+  for (const auto& [name, value] : world.evaluation) {
+    if (name.rfind("baseline_", 0) == 0) baseline[name.substr(9)] = value;
+    else model[name] = value;
+  }
+  md += figures_table({{"SGDrive stage 1", model}, {"trivial baseline", baseline}}) + "\n";
+  md += "\n## Training curves\n\n";
+  const std::string runs = out + "/runs";
+  md += "![ego-mlp](" + plot_run(out, runs + "/ego_mlp/log.jsonl", "ego_mlp", {"loss"}, false) + ")\n";
+  md += "![stage 1a](" + plot_run(out, runs + "/world/stage1a/log.jsonl", "stage1a", {"text"}, false) + ")\n";
+  md += "![stage 1b](" +
+        plot_run(out, runs + "/world/stage1b/log.jsonl", "stage1b",
+                 {"text", "occ", "occ_future", "agent", "agent_future", "goal"}, true) +
+        ")\n";
+  md += "![stage 2](" + plot_run(out, runs + "/planner/log.jsonl", "stage2", {"epsilon"}, true) + ")\n";
+  md += "\n## Scenes\n\nThe log's future (green) and each learned agent's plan.\n\n";
+  const Dataset data(data_path);
+  for (const std::string& file : scene_figures(out, data, agents, figures)) md += "![scene](" + file + ")\n";
+  write_file_atomic(out + "/report.md", md);
+}
+
+void run_demo(const DemoRequest& request) {
+  DemoPlan plan = demo_plan(request.preset);
+  if (!request.config.empty()) plan.sgdrive = request.config;
+  const std::string& out = request.out;
+  for (const char* dir : {"figures", "eval", "runs"}) fs::create_directories(out + "/" + dir);
+  const std::string data = request.data.empty() ? out + "/data.sqlite" : request.data, runs = out + "/runs";
+
+  step(1, "generate the '" + plan.world + "' synthetic data set");
+  if (!request.data.empty()) require(fs::is_regular_file(data), "--data {}: no such data set", data);
+  if (!fs::exists(data)) run_generate({plan.world, data, -1, request.threads});
+  else fmt::print("{} exists\n", data);
+
+  step(2, "train the ego-status MLP baseline");
+  EgoMlpTrainOptions mlp;
+  mlp.data = data;
+  mlp.out = runs + "/ego_mlp";
+  mlp.resume = fs::exists(mlp.out + "/latest");
+  mlp.threads = request.threads;
+  train_ego_mlp(mlp);
+
+  step(3, "SGDrive stage 1 (world queries, heads, trajectory text)");
+  WorldTrainOptions world;
+  world.data = data;
+  world.out = runs + "/world";
+  world.config = plan.sgdrive;
+  world.resume = fs::exists(world.out + "/config.json");
+  world.threads = request.threads;
+  const WorldTrainReport world_report = train_world(world);
+  for (const auto& [name, value] : world_report.evaluation)
+    if (name.find("iou") != std::string::npos || name.find("goal_l1") != std::string::npos ||
+        name.find("recall") != std::string::npos)
+      fmt::print("  {:<30} {:.4f}\n", name, value);
+
+  step(4, "SGDrive stage 2 (cache the query states, train the DiT planner)");
+  SGDrivePlannerOptions planner;
+  planner.world_run = world.out;
+  planner.data = data;
+  planner.out = runs + "/planner";
+  planner.resume = true;
+  planner.threads = request.threads;
+  const SGDrivePlannerReport planner_report = train_sgdrive_planner(planner);
+  fmt::print("planner: {} steps, final loss {:.4f}, test L1 {:.3f}\n", planner_report.planner.steps,
+             planner_report.planner.final_loss, planner_report.planner.eval_l1);
+
+  step(5, "evaluate every agent on the test split (PDMS and EPDMS)");
+  const std::vector<DemoAgent> agents = {{"human", ""},           {"constant_velocity", ""}, {"ego_mlp", mlp.out},
+                                         {"pdm_closed", ""},      {"sgdrive", planner.out}};
+  for (const DemoAgent& a : agents)
+    for (const std::string metric : {"pdms", "epdms"})
+      run_evaluate({data, "test", a.name, a.checkpoint, metric, eval_path(out, a.name, metric), request.threads});
+
+  step(6, "report");
+  write_report(out, data, agents, world_report, request.figures);
+
+  step(7, "summary");
+  fmt::print("data set:  {}\nruns:      {}\nreport:    {}/report.md\n", data, runs, out);
 }
 
 }  // namespace
 
 void add_demo(CLI::App& app) {
   auto request = std::make_shared<DemoRequest>();
-  CLI::App* cmd = app.add_subcommand("demo", "The main job on the embedded default data: generate the tiny "
-                                             "synthetic data set, draw scenes, summarise");
+  CLI::App* cmd = app.add_subcommand(
+      "demo", "The main job on the embedded default data: generate the tiny synthetic data set, train the ego-status "
+              "MLP, SGDrive stage 1 and stage 2, evaluate human, constant velocity, ego MLP, PDM-Closed and SGDrive "
+              "(PDMS, EPDMS) and write OUT/report.md. A rerun continues where a stopped one ended.");
   cmd->add_option("--out", request->out, "Output folder")->capture_default_str();
-  cmd->add_option("--preset", request->preset, "World preset")->capture_default_str();
+  cmd->add_option("--preset", request->preset, "tiny (about 15 min on 2 cores) or bench (longer training: the README's figures)")
+      ->capture_default_str();
+  cmd->add_option("--data", request->data, "Use this data set (train and test splits) instead of generating the preset's");
+  cmd->add_option("--config", request->config,
+                  "SGDrive run config instead of the preset's: a configs/sgdrive name or a JSON file, which may "
+                  "start from a built-in one ({\"base\": \"tiny\", ...})");
   cmd->add_option("--threads", request->threads, "Worker threads (0 = all cores)")
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();
-  cmd->add_option("--figures", request->figures, "Scenes to draw")->check(CLI::Range(0, 100))->capture_default_str();
+  cmd->add_option("--figures", request->figures, "Test scenes to draw")->check(CLI::Range(0, 100))->capture_default_str();
   cmd->callback([request] { run_demo(*request); });
 }
 

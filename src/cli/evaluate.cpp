@@ -19,19 +19,10 @@
 #include "metrics/scorer.h"
 #include "scene/dataset.h"
 #include "train/ego_mlp_agent.h"
+#include "train/sgdrive_agent.h"
 
 namespace sgdrive::cli {
 namespace {
-
-struct EvaluateRequest {
-  std::string data;
-  std::string split = "test";
-  std::string agent;
-  std::string checkpoint;  // the run of a learned agent
-  std::string metric = "pdms";
-  std::string out;
-  int threads = 0;
-};
 
 // NAVSIM v1.1's score columns, in its order (§7), after token and valid.
 const std::vector<std::string> kPdmsColumns = {
@@ -77,7 +68,7 @@ SceneRow evaluate_scene(const Dataset& data, const std::string& token, const Age
     const Scene scene = data.scene(token, agent.sensors());
     MetricCache cache = build_metric_cache(scene, epdms ? NavsimVersion::v2 : NavsimVersion::v1);
     add_pdm_closed_reference(scene, cache);  // the metric cache holds PDM-Closed's trajectory (§8)
-    const Trajectory trajectory = plan_scene(agent, scene);
+    const Trajectory trajectory = plan_scene(agent, scene, cache);
     if (epdms) {
       EpdmsResult result = score_proposals_epdms(cache, {trajectory});
       row.reference_available = result.reference_available;
@@ -132,13 +123,19 @@ std::string summary_path(const std::string& csv_path) {
   return std::filesystem::path(csv_path).replace_extension(".json").string();
 }
 
-std::unique_ptr<Agent> make_agent(const EvaluateRequest& request) {
-  if (request.agent == "ego_mlp") {
-    require(!request.checkpoint.empty(), "--agent ego_mlp needs --checkpoint RUN (from `sgdrive train ego-mlp`)");
-    return load_ego_mlp_agent(request.checkpoint);
+}  // namespace
+
+std::unique_ptr<Agent> make_agent(const std::string& name, const std::string& checkpoint) {
+  if (name == "ego_mlp") {
+    require(!checkpoint.empty(), "--agent ego_mlp needs --checkpoint RUN (from `sgdrive train ego-mlp`)");
+    return load_ego_mlp_agent(checkpoint);
   }
-  require(request.checkpoint.empty(), "--checkpoint: agent '{}' has no checkpoint", request.agent);
-  return make_simple_agent(request.agent);
+  if (name == "sgdrive") {
+    require(!checkpoint.empty(), "--agent sgdrive needs --checkpoint RUN2 (from `sgdrive train planner`)");
+    return load_sgdrive_agent(checkpoint);
+  }
+  require(checkpoint.empty(), "--checkpoint: agent '{}' has no checkpoint", name);
+  return make_simple_agent(name);
 }
 
 void run_evaluate(const EvaluateRequest& request) {
@@ -147,7 +144,7 @@ void run_evaluate(const EvaluateRequest& request) {
   require(std::filesystem::path(request.out).extension() == ".csv", "--out '{}': must end in .csv", request.out);
   const bool epdms = request.metric == "epdms";
   const std::vector<std::string>& columns = epdms ? kEpdmsColumns : kPdmsColumns;
-  const std::unique_ptr<Agent> agent = make_agent(request);
+  const std::unique_ptr<Agent> agent = make_agent(request.agent, request.checkpoint);
   const Dataset data(request.data);
   const std::vector<std::string> tokens = data.scene_tokens(request.split);
   require(!tokens.empty(), "{}: split '{}' has no scenes", request.data, request.split);
@@ -210,16 +207,14 @@ void run_evaluate(const EvaluateRequest& request) {
   fmt::print("wrote {} and {}\n", request.out, summary_path(request.out));
 }
 
-}  // namespace
-
 void add_evaluate(CLI::App& app) {
   auto request = std::make_shared<EvaluateRequest>();
   CLI::App* cmd = app.add_subcommand("evaluate", "Score an agent on a split: per-scene CSV with NAVSIM's "
                                                  "columns and a summary JSON beside it");
   cmd->add_option("--data", request->data, "Data set file")->required();
   cmd->add_option("--split", request->split, "Split to evaluate")->capture_default_str();
-  cmd->add_option("--agent", request->agent, "human | pdm_closed | constant_velocity | ego_mlp")->required();
-  cmd->add_option("--checkpoint", request->checkpoint, "Run folder of a learned agent (ego_mlp)");
+  cmd->add_option("--agent", request->agent, "human | pdm_closed | constant_velocity | ego_mlp | sgdrive")->required();
+  cmd->add_option("--checkpoint", request->checkpoint, "Run folder of a learned agent (ego_mlp: its run; sgdrive: the planner run)");
   cmd->add_option("--metric", request->metric, "pdms (NAVSIM v1.1) | epdms (NAVSIM v2)")->capture_default_str();
   cmd->add_option("--out", request->out, "Per-scene CSV (the summary goes to the .json beside it)")->required();
   cmd->add_option("--threads", request->threads, "Worker threads (0 = all cores)")

@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   sgdrive::cli::add_evaluate(app);
   sgdrive::cli::add_generate(app);
   sgdrive::cli::add_info(app);
+  sgdrive::cli::add_plan(app);
   sgdrive::cli::add_tokenize(app);
   sgdrive::cli::add_train(app);
   sgdrive::cli::add_viz(app);

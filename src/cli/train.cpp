@@ -5,6 +5,8 @@
 #include "cli/commands.h"
 #include "common/progress.h"
 #include "train/ego_mlp_agent.h"
+#include "train/sgdrive_agent.h"
+#include "train/world_train.h"
 
 namespace sgdrive::cli {
 namespace {
@@ -38,12 +40,94 @@ void add_train_ego_mlp(CLI::App& train) {
   cmd->callback([options] { run_train_ego_mlp(*options); });
 }
 
+void print_stage(const char* name, const StageReport& r) {
+  if (r.total_steps == 0) return;
+  std::string terms;
+  for (const auto& [key, value] : r.final_terms) terms += fmt::format(" {} {:.4f}", key, value);
+  const double per_step = r.steps > r.start_step ? r.seconds / double(r.steps - r.start_step) : 0;
+  fmt::print("{}: {} examples, steps {}..{} of {} in {} ({:.2f} s/step); last step:{}\n", name, r.examples,
+             r.start_step, r.steps, r.total_steps, format_duration(r.seconds), per_step, terms);
+}
+
+void run_train_world(const WorldTrainOptions& options) {
+  const WorldTrainReport r = train_world(options);
+  fmt::print("stage 1 on {} scenes (samples built in {})\n", r.samples, format_duration(r.load_seconds));
+  print_stage("stage 1a", r.stage1a);
+  print_stage("stage 1b", r.stage1b);
+  for (const auto& [key, value] : r.evaluation) fmt::print("  {:<28} {:.4f}\n", key, value);
+  if (r.complete) fmt::print("checkpoint {}\n", r.checkpoint);
+  else fmt::print("stopped early; continue with --resume\n");
+}
+
+void add_train_world(CLI::App& train) {
+  auto options = std::make_shared<WorldTrainOptions>();
+  CLI::App* cmd = train.add_subcommand(
+      "world", "SGDrive stage 1: 1a driving-QA adaptation (text loss), then 1b world-knowledge SFT (text + occupancy, "
+               "agent and goal heads over the world queries)");
+  cmd->add_option("--data", options->data, "Data set file")->required();
+  cmd->add_option("--out", options->out, "Run folder: config.json, stage1a/, stage1b/ (log.jsonl, checkpoints)")
+      ->required();
+  cmd->add_option("--config", options->config,
+                  "Run config: a preset (tiny, sgdrive-2b) or a JSON file {vlm, world_model, tokenizer, tiling, "
+                  "features, qa, stage1a, stage1b}")
+      ->capture_default_str();
+  cmd->add_option("--split", options->split, "Split to train on")->capture_default_str();
+  cmd->add_option("--eval-split", options->eval_split, "Split for the world-head evaluation after training")
+      ->capture_default_str();
+  cmd->add_flag("--resume", options->resume, "Continue the run in --out where it stopped");
+  cmd->add_option("--threads", options->threads, "Sample building and torch threads (0 = all cores)")
+      ->check(CLI::Range(0, 1024))
+      ->capture_default_str();
+  cmd->add_option("--max-samples", options->max_samples, "Train on the first N scenes only (0 = all)")
+      ->check(CLI::Range(int64_t(0), int64_t(1) << 40));
+  cmd->add_option("--stop-after", options->stop_after, "Stop each stage after N steps, as if killed (for tests)")
+      ->check(CLI::Range(int64_t(0), int64_t(1) << 40));
+  cmd->callback([options] { run_train_world(*options); });
+}
+
+void run_train_planner(const SGDrivePlannerOptions& options) {
+  const SGDrivePlannerReport r = train_sgdrive_planner(options);
+  for (const auto& [split, c] : {std::pair{options.split, r.train_cache}, {options.eval_split, r.eval_cache}})
+    if (c.scenes > 0)
+      fmt::print("cache {}: {} scenes ({} computed now, {})\n", split, c.scenes, c.computed, format_duration(c.seconds));
+  const PlannerTrainReport& p = r.planner;
+  if (p.steps > p.start_step)
+    fmt::print("trained the planner on {} scenes: steps {}..{} of {} in {} ({:.1f} ms/step), final loss {:.4f}\n",
+               p.samples, p.start_step, p.steps, p.total_steps, format_duration(p.train_seconds),
+               1e3 * p.train_seconds / double(p.steps - p.start_step), p.final_loss);
+  if (p.eval_l1 >= 0) fmt::print("{}: L1 of sampled trajectories {:.4f}\n", options.eval_split, p.eval_l1);
+  fmt::print("checkpoint {}\n", p.checkpoint);
+}
+
+void add_train_planner(CLI::App& train) {
+  auto options = std::make_shared<SGDrivePlannerOptions>();
+  CLI::App* cmd = train.add_subcommand(
+      "planner", "SGDrive stage 2: cache the frozen stage-1 model's query states of every scene, then train the DiT "
+                 "diffusion planner on them (ε-prediction, DDIM validation)");
+  cmd->add_option("--world", options->world_run, "The stage-1 run folder (from `sgdrive train world`)")->required();
+  cmd->add_option("--data", options->data, "Data set file")->required();
+  cmd->add_option("--out", options->out, "Run folder: world.json, cache-<split>/, log.jsonl, checkpoints")->required();
+  cmd->add_option("--config", options->config_path,
+                  "Planner run JSON {planner_preset, planner, train, eval_batch}; default: the stage-1 config's "
+                  "\"stage2\" section");
+  cmd->add_option("--split", options->split, "Split to train on")->capture_default_str();
+  cmd->add_option("--eval-split", options->eval_split, "Split for the validation L1 (cached too)")->capture_default_str();
+  cmd->add_flag("--resume", options->resume, "Continue the caching and the run in --out where they stopped");
+  cmd->add_flag("--fp16", options->fp16, "Store the cached query states as f16 (half the disk)");
+  cmd->add_option("--threads", options->threads, "Threads (0 = all cores)")->check(CLI::Range(0, 1024))->capture_default_str();
+  cmd->add_option("--stop-after", options->stop_after, "Stop after N planner steps, as if killed (for tests)")
+      ->check(CLI::Range(int64_t(0), int64_t(1) << 40));
+  cmd->callback([options] { run_train_planner(*options); });
+}
+
 }  // namespace
 
 void add_train(CLI::App& app) {
-  CLI::App* train = app.add_subcommand("train", "Train a model (ego-mlp)");
+  CLI::App* train = app.add_subcommand("train", "Train a model (ego-mlp, world, planner)");
   train->require_subcommand(1);
   add_train_ego_mlp(*train);
+  add_train_world(*train);
+  add_train_planner(*train);
 }
 
 }  // namespace sgdrive::cli

@@ -1,5 +1,6 @@
 #include "common/presets.h"
 
+#include <algorithm>
 #include <filesystem>
 
 #include <fmt/format.h>
@@ -29,7 +30,21 @@ PresetJson load_preset_json(const std::string& group, const std::string& name_or
   if (!std::filesystem::exists(name_or_path))
     fail("unknown {} '{}' (built in: {}; or give a path to a JSON file)", what, name_or_path,
          fmt::join(builtin_preset_names(group), ", "));
-  return {read_json_file(name_or_path), name_or_path};
+  nlohmann::json json = read_json_file(name_or_path);
+  if (!json.is_object() || !json.contains("base")) return {json, name_or_path};
+  // {"base": "tiny", ...}: the built-in preset with the file's other keys merged in (RFC 7386
+  // merge patch: objects merge key by key, any other value replaces), so a variant states only
+  // what it changes.
+  const nlohmann::json& base = json["base"];
+  require(base.is_string(), "{}: field 'base' must be the name of a built-in {}", name_or_path, what);
+  const auto builtin = builtin_presets(group);
+  const auto found = std::find_if(builtin.begin(), builtin.end(), [&](const BuiltinPreset& p) { return p.name == base; });
+  require(found != builtin.end(), "{}: field 'base': unknown built-in {} '{}' (built in: {})", name_or_path, what,
+          base.get<std::string>(), fmt::join(builtin_preset_names(group), ", "));
+  nlohmann::json merged = nlohmann::json::parse(found->json);
+  json.erase("base");
+  merged.merge_patch(json);
+  return {merged, name_or_path};
 }
 
 }  // namespace sgdrive

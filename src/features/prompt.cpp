@@ -3,8 +3,10 @@
 #include <cmath>
 #include <cctype>
 #include <cstdlib>
+#include <utility>
 
 #include "common/error.h"
+#include "text/chat_template.h"
 
 namespace sgdrive {
 
@@ -200,6 +202,25 @@ std::vector<ChatTurn> trajectory_conversation(const Trajectory& history, Driving
                               {"user", user_prompt(history, command, num_frames, counts)}};
   if (future) turns.push_back({"assistant", trajectory_answer(*future)});
   return turns;
+}
+
+std::string strip_query_blocks(const std::string& user_prompt) {
+  std::string text = user_prompt;
+  for (const auto& [open, close] : {std::pair{kWorldStart, kWorldEnd}, std::pair{kDreamStart, kDreamEnd}}) {
+    const size_t begin = text.find(std::string("\n") + open);
+    if (begin == std::string::npos) continue;
+    const size_t end = text.find(close, begin);
+    require(end != std::string::npos, "prompt: '{}' without '{}'", open, close);
+    text.erase(begin, end + std::string(close).size() - begin);
+  }
+  return text;
+}
+
+std::vector<ChatTurn> qa_conversation(const QAPair& qa, int num_frames) {
+  require(num_frames >= 1, "QA chat: {} camera frames, need at least 1", num_frames);
+  return {{"system", internvl_system_prompt()},
+          {"user", repeated(kImagePlaceholder, num_frames) + "\n" + qa.question},
+          {"assistant", qa.answer}};
 }
 
 }  // namespace sgdrive

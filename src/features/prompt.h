@@ -78,4 +78,13 @@ struct ChatTurn {
 std::vector<ChatTurn> trajectory_conversation(const Trajectory& history, DrivingCommand command, int num_frames,
                                               const QueryCounts& counts, const Trajectory* future);
 
+// The user turn without its "\n<world>…</world>" and "\n<dream>…</dream>" blocks: ReCogDrive's
+// text-only prompt (§11 use_world_queries = none, and stage 1a).
+std::string strip_query_blocks(const std::string& user_prompt);
+
+// A QA pair of the frame as a chat for driving-QA adaptation (sgdrive.md §9.1): InternVL's default
+// system message (the general chat the QA data uses, not the trajectory one), the user turn
+// `num_frames` × <image>, a newline and the question, and the answer.
+std::vector<ChatTurn> qa_conversation(const QAPair& qa, int num_frames);
+
 }  // namespace sgdrive

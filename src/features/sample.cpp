@@ -55,15 +55,11 @@ int future_frame_index(const FeatureConfig& config) {
   return frame;
 }
 
-WorldSample build_world_sample(const Scene& scene, const FeatureConfig& config) {
-  require(scene.frames.size() == static_cast<size_t>(Scene::kNumFrames), "scene {}: {} frames, expected {}",
-          scene.metadata.token, scene.frames.size(), Scene::kNumFrames);
+WorldSample world_inputs(const Scene& scene, const FeatureConfig& config) {
+  require(scene.frames.size() >= static_cast<size_t>(Scene::kNumHistoryFrames), "scene {}: {} frames, expected at least {}",
+          scene.metadata.token, scene.frames.size(), Scene::kNumHistoryFrames);
   require(config.num_frames >= 1 && config.num_frames <= Scene::kNumHistoryFrames,
           "num_frames = {} is outside [1, {}]", config.num_frames, Scene::kNumHistoryFrames);
-  const int future_frame = future_frame_index(config);
-  const QueryCounts& q = config.queries;
-  const Frame& now = scene.current();
-
   WorldSample s;
   s.token = scene.metadata.token;
   for (int k = Scene::kNumHistoryFrames - config.num_frames; k < Scene::kNumHistoryFrames; ++k) {
@@ -74,11 +70,24 @@ WorldSample build_world_sample(const Scene& scene, const FeatureConfig& config) 
   s.ego = world_ego_vector(scene);
   s.status = planner_status_vector(scene);
   s.history = history_vector(scene);
+  require_finite(scene, scene.history_trajectory(), "history");
+  s.conversation = trajectory_conversation(scene.history_trajectory(), scene.current().command, config.num_frames,
+                                           config.queries, nullptr);
+  return s;
+}
+
+WorldSample build_world_sample(const Scene& scene, const FeatureConfig& config) {
+  require(scene.frames.size() == static_cast<size_t>(Scene::kNumFrames), "scene {}: {} frames, expected {}",
+          scene.metadata.token, scene.frames.size(), Scene::kNumFrames);
+  const int future_frame = future_frame_index(config);
+  const QueryCounts& q = config.queries;
+  const Frame& now = scene.current();
+
+  WorldSample s = world_inputs(scene, config);
   s.future = scene.future_trajectory(kNumFuturePoses);
   require_finite(scene, s.future, "future");
-  require_finite(scene, scene.history_trajectory(), "history");
   s.future_normalized = normalize_trajectory(s.future);
-  s.conversation = trajectory_conversation(scene.history_trajectory(), now.command, config.num_frames, q, &s.future);
+  s.conversation.push_back({"assistant", trajectory_answer(s.future)});
   s.goal = goal_target(s.future);
   s.qa = now.qa;
 

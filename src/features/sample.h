@@ -54,6 +54,10 @@ struct WorldSample {
   std::vector<QAPair> qa;                              // the current frame's QA pairs (§9.1)
 };
 
+// The model inputs alone (images, ego vectors, history, the prompt without its answer) from the
+// scene's 4 history frames: what inference has. Needs the cameras of the last num_frames frames.
+WorldSample world_inputs(const Scene& scene, const FeatureConfig& config);
+
 // Needs the camera images of the last num_frames history frames and, when an occupancy group is
 // on, the LiDAR of the current and the future frame; anything missing, or a non-finite ego pose,
 // is an Error naming the scene and frame. The future groups are built only with

@@ -83,17 +83,17 @@ double time_to_collision_within_bound(const std::vector<EgoState>& states,
     if (s < kMovingSpeed) continue;
     bool off_single_lane = step.multiple_lanes || step.non_drivable || step.in_intersection;
     for (int f : kProjectionSteps) {
-      size_t index = t + f;
+      const OccupancyMap& occupancy = cache.observation.steps[t + f];
       // Unshifted, the projected footprint is the step's own (same corners, same ring).
       Geometry shifted;
       if (f > 0) {
         Vec2 shift = step.rear_axle.forward() * (s * Observation::kStepS * f);
         Ring projected;
         for (Vec2 corner : step.corners) projected.push_back(corner + shift);
+        if (!occupancy.any_near(bounds_of(projected))) continue;  // nothing to hit: skip building it
         shifted = Geometry::polygon(projected);
       }
       const Geometry& footprint = f > 0 ? shifted : step.footprint;
-      const OccupancyMap& occupancy = cache.observation.steps[index];
       for (size_t entry : occupancy.intersecting(footprint)) {
         const std::string& token = occupancy.token(entry);
         if (occupancy.is_red_light(entry) || ignored.count(token)) continue;

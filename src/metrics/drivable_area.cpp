@@ -1,6 +1,9 @@
 #include "metrics/drivable_area.h"
 
 #include <algorithm>
+#include <cmath>
+
+#include "common/error.h"
 
 namespace sgdrive {
 
@@ -19,18 +22,20 @@ DrivableAreaMap::DrivableAreaMap(const Map& map, Vec2 center, double radius) {
 }
 
 void DrivableAreaMap::add(MapId id, DrivableLayer layer, const Ring& ring) {
-  Geometry geometry = Geometry::polygon(ring);
-  index_.insert(geometry.bounds(), polygons_.size());
-  polygons_.push_back({id, layer, PreparedGeometry(std::move(geometry))});
+  Geometry geometry = Geometry::polygon(ring);  // validates the ring
+  polygons_.push_back({id, layer, PreparedGeometry(std::move(geometry)), IndexedRing(ring)});
 }
 
 std::vector<size_t> DrivableAreaMap::containing(Vec2 p) const {
+  require(std::isfinite(p.x) && std::isfinite(p.y), "drivable area: query point ({}, {}) is not finite", p.x, p.y);
   std::vector<size_t> hits;
-  if (polygons_.empty()) return hits;
-  Bounds at;
-  at.extend(p);
-  for (size_t i : index_.query(at))
-    if (polygons_[i].geometry.contains_point(p)) hits.push_back(i);
+  for (size_t i = 0; i < polygons_.size(); ++i) {
+    const Polygon& polygon = polygons_[i];
+    const RingLocation location = polygon.ring.locate(p);
+    const bool inside = location == RingLocation::undecided ? polygon.geometry.contains_point(p)
+                                                            : location == RingLocation::interior;
+    if (inside) hits.push_back(i);
+  }
   return hits;
 }
 

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "geometry/geos.h"
+#include "metrics/ray_crossing.h"
 #include "scene/map.h"
 #include "scene/route.h"
 
@@ -19,6 +20,7 @@ class DrivableAreaMap {
     MapId id = kNoId;  // the map object's id: the polygon's token
     DrivableLayer layer = DrivableLayer::roadblock;
     PreparedGeometry geometry;
+    IndexedRing ring;  // the same shell, for the fast path of containing()
   };
 
   DrivableAreaMap() = default;
@@ -30,14 +32,14 @@ class DrivableAreaMap {
 
   const std::vector<Polygon>& polygons() const { return polygons_; }
   // Polygons containing p in their strict interior (a point on an edge is outside), ascending.
+  // GEOS's answer, mostly computed without GEOS (ray_crossing.h): the scorer's hottest query.
   std::vector<size_t> containing(Vec2 p) const;
   // Whether some polygon of `layer` contains p strictly.
   bool in_layer(Vec2 p, DrivableLayer layer) const;
 
  private:
   void add(MapId id, DrivableLayer layer, const Ring& ring);
-  std::vector<Polygon> polygons_;
-  STRtree index_;
+  std::vector<Polygon> polygons_;  // a few dozen within ±100 m: scanned, each ring indexed by y
 };
 
 inline bool is_lane_layer(DrivableLayer layer) {

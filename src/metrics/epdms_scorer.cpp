@@ -6,15 +6,12 @@
 #include <numeric>
 
 #include "common/error.h"
-#include "common/parallel.h"
 #include "metrics/collision_metrics.h"
 #include "metrics/comfort.h"
 #include "metrics/drivable_metrics.h"
 #include "metrics/pdm_geometry.h"
 #include "metrics/progress.h"
-#include "metrics/resample.h"
 #include "metrics/scorer.h"
-#include "metrics/simulate.h"
 
 namespace sgdrive {
 namespace {
@@ -72,55 +69,45 @@ void apply_human_filter(const EpdmsSubScores& human, EpdmsSubScores& agent) {
   filter(human.history_comfort, agent.history_comfort);
 }
 
-// The logged human future scored alone (§6): no PDM-Closed in its batch, so EP normalises by its
-// own masked progress; no history, so HC = 1.
-EpdmsSubScores human_scores(const MetricCache& cache, const EgoState& current) {
-  Evaluated human = evaluate(simulate_submission(current, cache.timestamp_us, cache.human_trajectory), cache, {});
-  const double best = masked(human);
-  return finish(std::move(human), best).sub;
-}
-
 constexpr int64_t kMaxFrameGapUs = 550000;  // §6 EC: start times at most 0.55 s apart
 
 }  // namespace
 
 EpdmsResult score_proposals_epdms(const MetricCache& cache, const std::vector<Trajectory>& agent_trajectories,
                                   int threads, bool human_penalty_filter) {
-  for (const Trajectory& t : agent_trajectories) check_trajectory(t, cache.token);
   require(cache.version == NavsimVersion::v2, "scene {}: EPDMS needs a v2 metric cache (navsim.md §12)", cache.token);
   EpdmsResult result;
   result.token = cache.token;
-  try {
-    const EgoState current = logged_ego_state(cache.ego, cache.timestamp_us);
-    std::vector<Evaluated> agents(agent_trajectories.size());
-    parallel_for(agents.size(), threads, [&](size_t i) {
-      agents[i] = evaluate(simulate_submission(current, cache.timestamp_us, agent_trajectories[i]), cache,
-                           cache.past_human_states);
-    });
+  result.human_filter_applied = human_penalty_filter && !cache.human_trajectory.poses.empty();
+  // The logged human future is simulated after the agents (slot `human`), then the reference.
+  std::vector<Trajectory> batch = agent_trajectories;
+  const size_t human = batch.size();
+  if (result.human_filter_applied) batch.push_back(cache.human_trajectory);
+  std::vector<Evaluated> evaluated(batch.size() + 1);
+  result.reference_available =
+      simulate_proposals(cache, batch, threads, [&](size_t i, std::vector<EgoState> states) {
+        const bool is_human = result.human_filter_applied && i == human;  // no history in its batch: HC = 1 (§6)
+        evaluated[i] = evaluate(std::move(states), cache, is_human ? std::vector<EgoState>{} : cache.past_human_states);
+      });
 
-    double reference_masked = 0;
-    result.reference_available = !cache.reference_trajectory.empty();
-    if (result.reference_available) {
-      Evaluated reference = evaluate(
-          simulate_trajectory(current, interpolate_states(cache.reference_trajectory, cache.timestamp_us)), cache,
-          cache.past_human_states);
-      reference_masked = masked(reference);
-      result.reference = finish(std::move(reference), reference_masked);
-      update_scores(result.reference);
-    }
-
-    result.human_filter_applied = human_penalty_filter && !cache.human_trajectory.poses.empty();
-    if (result.human_filter_applied) result.human = human_scores(cache, current);
-
-    for (Evaluated& e : agents) {
-      const double best = std::max(masked(e), reference_masked);
-      EpdmsProposal p = finish(std::move(e), best);
-      if (result.human_filter_applied) apply_human_filter(result.human, p.sub);
-      update_scores(p);
-      result.proposals.push_back(std::move(p));
-    }
-  } catch (const Error& e) {
-    fail("scene {}: {}", cache.token, e.what());
+  double reference_masked = 0;
+  if (result.reference_available) {
+    Evaluated& reference = evaluated.back();
+    reference_masked = masked(reference);
+    result.reference = finish(std::move(reference), reference_masked);
+    update_scores(result.reference);
+  }
+  // The human is scored alone (§6): no PDM-Closed in its batch, EP normalised by its own progress.
+  if (result.human_filter_applied) {
+    const double best = masked(evaluated[human]);
+    result.human = finish(std::move(evaluated[human]), best).sub;
+  }
+  for (size_t i = 0; i < agent_trajectories.size(); ++i) {
+    const double best = std::max(masked(evaluated[i]), reference_masked);
+    EpdmsProposal p = finish(std::move(evaluated[i]), best);
+    if (result.human_filter_applied) apply_human_filter(result.human, p.sub);
+    update_scores(p);
+    result.proposals.push_back(std::move(p));
   }
   return result;
 }

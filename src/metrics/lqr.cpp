@@ -25,45 +25,69 @@ constexpr int kN = LqrTracker::kNumSteps;
 using Matrix = std::array<std::array<double, kN>, kN>;
 using Vector = std::array<double, kN>;
 
-// Solves M z = b for the symmetric positive definite normal matrices of the two fits (Cholesky).
-// NAVSIM applies pinv(M); both M are non-singular — the speed fit's A has full column rank (row
-// pair k is the first to involve a_{k-1}) and the curvature fit adds a diagonal penalty — so
-// pinv(M) = M⁻¹ and the solve agrees with it to float noise.
-Vector solve_spd(Matrix m, Vector b) {
+// Solves M z = b for the symmetric positive definite normal matrices of the two fits (Cholesky
+// M = LLᵀ). NAVSIM applies pinv(M); both M are non-singular — the speed fit's A has full column
+// rank (row pair k is the first to involve a_{k-1}) and the curvature fit adds a diagonal
+// penalty — so pinv(M) = M⁻¹ and the solve agrees with it to float noise. L is built transposed
+// in the upper triangle (u[k][i] = L[i][k]) so that the updates run along rows over independent
+// entries; each entry still takes its terms in ascending k, so the result is the same to the bit
+// as the textbook row-by-row loops.
+Vector solve_spd(Matrix u, Vector b) {
   for (int j = 0; j < kN; ++j) {
-    for (int k = 0; k < j; ++k) m[j][j] -= m[j][k] * m[j][k];
-    require(m[j][j] > 0, "LQR profile fit: reference trajectory gives a singular system");
-    m[j][j] = std::sqrt(m[j][j]);
-    for (int i = j + 1; i < kN; ++i) {
-      for (int k = 0; k < j; ++k) m[i][j] -= m[i][k] * m[j][k];
-      m[i][j] /= m[j][j];
-    }
+    for (int k = 0; k < j; ++k)
+      for (int i = j; i < kN; ++i) u[j][i] -= u[k][i] * u[k][j];
+    require(u[j][j] > 0, "LQR profile fit: reference trajectory gives a singular system");
+    u[j][j] = std::sqrt(u[j][j]);
+    for (int i = j + 1; i < kN; ++i) u[j][i] /= u[j][j];
   }
-  for (int i = 0; i < kN; ++i) {  // L y = b
-    for (int k = 0; k < i; ++k) b[i] -= m[i][k] * b[k];
-    b[i] /= m[i][i];
+  for (int k = 0; k < kN; ++k) {  // L y = b, column by column
+    b[k] /= u[k][k];
+    for (int i = k + 1; i < kN; ++i) b[i] -= u[k][i] * b[k];
   }
   for (int i = kN - 1; i >= 0; --i) {  // Lᵀ z = y
-    for (int k = i + 1; k < kN; ++k) b[i] -= m[k][i] * b[k];
-    b[i] /= m[i][i];
+    for (int k = i + 1; k < kN; ++k) b[i] -= u[i][k] * b[k];
+    b[i] /= u[i][i];
   }
   return b;
 }
 
-// Least squares ‖A z − y‖² + zᵀ P z through the normal equations (AᵀA + P) z = Aᵀy.
-// `row(k, a)` fills row k of A; A has `rows` rows.
-template <typename RowFn>
-Vector regularised_least_squares(int rows, RowFn row, const std::vector<double>& y,
-                                 const Matrix& penalty) {
-  Matrix m = penalty;
+// The design matrix of both fits (§3.4) is an integrator: row r = c_r·(dt, dt², …, dt², 0, …, 0),
+// dt² in columns 1..last_r (v_k = v0 + dt·Σ_{j<k} a_j, scaled by c_r).
+struct IntegratorRows {
+  std::vector<double> scale;  // c_r
+  std::vector<int> last;      // last_r, non-decreasing
+};
+
+// Least squares ‖A z − y‖² + zᵀ P z through the normal equations (AᵀA + P) z = Aᵀy. Entry (i, j)
+// of AᵀA sums only the rows with last_r ≥ max(i, j), and all entries of one column j without a
+// penalty share that sum: O(N·rows) instead of O(N²·rows) rank-one updates. Each entry adds the
+// same products in the same (row) order as those updates would, so the fit is the same to the bit.
+Vector regularised_least_squares(const IntegratorRows& rows, const std::vector<double>& y, const Matrix& penalty) {
+  const size_t n = rows.scale.size();
+  std::vector<double> first(n), later(n);  // a_r[0] and a_r[j] for 1 ≤ j ≤ last_r
+  for (size_t r = 0; r < n; ++r) {
+    first[r] = rows.scale[r] * kDt;
+    later[r] = rows.scale[r] * (kDt * kDt);
+  }
+  auto column = [&](int j) -> const std::vector<double>& { return j == 0 ? first : later; };
+  // Σ_r a_r[i]·a_r[j] (i ≤ j) added to `start` row by row over the rows with last_r ≥ j (the
+  // others add zeros); y in place of column i gives (Aᵀy)_j.
+  auto sum = [&](const std::vector<double>& left, int j, double start) {
+    const std::vector<double>& right = column(j);
+    for (size_t r = std::lower_bound(rows.last.begin(), rows.last.end(), j) - rows.last.begin(); r < n; ++r)
+      start += left[r] * right[r];
+    return start;
+  };
+  Matrix m{};
   Vector rhs{};
-  Vector a{};
-  for (int k = 0; k < rows; ++k) {
-    row(k, a);
-    for (int i = 0; i < kN; ++i) {
-      if (a[i] == 0) continue;
-      rhs[i] += a[i] * y[k];
-      for (int j = 0; j < kN; ++j) m[i][j] += a[i] * a[j];
+  for (int j = 0; j < kN; ++j) {
+    rhs[j] = sum(y, j, 0.0);
+    const double with_first = sum(first, j, 0.0), with_later = sum(later, j, 0.0);
+    for (int i = 0; i <= j; ++i) {
+      const std::vector<double>& left = column(i);
+      if (penalty[i][j] != 0) m[i][j] = sum(left, j, penalty[i][j]);
+      else m[i][j] = i == 0 ? with_first : with_later;
+      m[j][i] = m[i][j];
     }
   }
   return solve_spd(m, rhs);
@@ -89,13 +113,12 @@ Vector fit_velocity(const std::vector<EgoState>& p) {
     y[2 * k] = p[k + 1].x - p[k].x;
     y[2 * k + 1] = p[k + 1].y - p[k].y;
   }
-  auto row = [&](int r, Vector& a) {
-    int k = r / 2;
-    double direction = r % 2 == 0 ? std::cos(p[k].heading) : std::sin(p[k].heading);
-    a.fill(0);
-    a[0] = direction * kDt;
-    for (int j = 1; j <= k; ++j) a[j] = direction * (kDt * kDt);
-  };
+  IntegratorRows rows;
+  for (int r = 0; r < 2 * kN; ++r) {
+    const int k = r / 2;
+    rows.scale.push_back(r % 2 == 0 ? std::cos(p[k].heading) : std::sin(p[k].heading));
+    rows.last.push_back(k);
+  }
   // RᵀR of the first-difference matrix acting on unknowns 1..39.
   Matrix penalty{};
   for (int j = 1; j + 1 < kN; ++j) {
@@ -104,22 +127,22 @@ Vector fit_velocity(const std::vector<EgoState>& p) {
     penalty[j][j + 1] -= kJerkPenalty;
     penalty[j + 1][j] -= kJerkPenalty;
   }
-  return integrate_profile(regularised_least_squares(2 * kN, row, y, penalty));
+  return integrate_profile(regularised_least_squares(rows, y, penalty));
 }
 
 // Curvature fit (§3.4): Δh_k ≈ dt·v_k·κ_k; penalties 1e-10 on κ0, 1e-2 on each curvature rate.
 Vector fit_curvature(const std::vector<EgoState>& p, const Vector& velocity) {
   std::vector<double> y(kN);
   for (int k = 0; k < kN; ++k) y[k] = principal_value(p[k + 1].heading - p[k].heading);
-  auto row = [&](int k, Vector& a) {
-    a.fill(0);
-    a[0] = velocity[k] * kDt;
-    for (int j = 1; j <= k; ++j) a[j] = velocity[k] * (kDt * kDt);
-  };
+  IntegratorRows rows;
+  for (int k = 0; k < kN; ++k) {
+    rows.scale.push_back(velocity[k]);
+    rows.last.push_back(k);
+  }
   Matrix penalty{};
   penalty[0][0] = kInitialCurvaturePenalty;
   for (int j = 1; j < kN; ++j) penalty[j][j] = kCurvatureRatePenalty;
-  return integrate_profile(regularised_least_squares(kN, row, y, penalty));
+  return integrate_profile(regularised_least_squares(rows, y, penalty));
 }
 
 // Lateral model (e, ψ, δ) composed over the horizon (§3.4 step 3), one-step LQR on its result.

@@ -1,5 +1,6 @@
 #include "metrics/observation.h"
 
+#include <algorithm>
 #include <unordered_map>
 #include <unordered_set>
 
@@ -40,15 +41,20 @@ OccupancyMap::OccupancyMap(std::vector<WorldObject> objects, std::vector<RedLigh
     tokens_.push_back("red_light_" + std::to_string(light.lane_connector_id));
     polygons_.push_back(Geometry::polygon(light.polygon));
   }
-  for (size_t i = 0; i < polygons_.size(); ++i) index_.insert(polygons_[i].bounds(), i);
+  for (const Geometry& polygon : polygons_) bounds_.push_back(polygon.bounds());
 }
 
 std::vector<size_t> OccupancyMap::intersecting(const Geometry& query) const {
   std::vector<size_t> hits;
   if (polygons_.empty()) return hits;
-  for (size_t i : index_.query(query.bounds()))
-    if (polygons_[i].intersects(query)) hits.push_back(i);
+  const Bounds query_bounds = query.bounds();
+  for (size_t i = 0; i < polygons_.size(); ++i)
+    if (bounds_[i].intersects(query_bounds) && polygons_[i].intersects(query)) hits.push_back(i);
   return hits;
+}
+
+bool OccupancyMap::any_near(const Bounds& bounds) const {
+  return std::any_of(bounds_.begin(), bounds_.end(), [&](const Bounds& b) { return b.intersects(bounds); });
 }
 
 int observation_steps(NavsimVersion version) { return version == NavsimVersion::v1 ? 51 : 41; }

@@ -48,15 +48,19 @@ class OccupancyMap {
   const std::string& token(size_t i) const { return tokens_[i]; }  // "red_light_<id>" for lights
   bool is_red_light(size_t i) const { return i >= objects_.size(); }
   const Geometry& polygon(size_t i) const { return polygons_[i]; }
+  const Bounds& bounds(size_t i) const { return bounds_[i]; }
   // Entries whose polygon intersects `query` (touching counts, navsim.md §12), ascending.
   std::vector<size_t> intersecting(const Geometry& query) const;
+  // Whether some entry's bounds touch `bounds`. When none does, no query geometry within those
+  // bounds can intersect anything, and the caller need not build it.
+  bool any_near(const Bounds& bounds) const;
 
  private:
   std::vector<WorldObject> objects_;
   std::vector<RedLight> red_lights_;
   std::vector<std::string> tokens_;
   std::vector<Geometry> polygons_;
-  STRtree index_;
+  std::vector<Bounds> bounds_;  // of polygons_; a few dozen per step: scanned, not indexed
 };
 
 struct Observation {

@@ -6,13 +6,10 @@
 #include <unordered_set>
 
 #include "common/error.h"
-#include "metrics/collision_metrics.h"
-#include "metrics/comfort.h"
-#include "metrics/drivable_metrics.h"
-#include "metrics/pdm_geometry.h"
 #include "metrics/pdm_score.h"
 #include "metrics/progress.h"
 #include "metrics/resample.h"
+#include "metrics/scorer.h"
 #include "metrics/simulate.h"
 #include "scene/ego_vehicle.h"
 #include "scene/route.h"
@@ -65,18 +62,42 @@ double idm_acceleration(double v, double x, double target_speed, const Leader& l
   return std::clamp(acc, -kIdmDecel, kIdmAccel);
 }
 
+// The forecast entries that may touch the corridor around `ahead`, ascending. Every point of the
+// buffer lies within half the ego width·√2 of the path (square caps), so an entry whose bounds
+// stay off every segment's box grown by that much (and a centimetre for GEOS's rounding) cannot
+// intersect it. Buffering and intersecting the corridor dominate PDM-Closed's time, and most
+// searches have nothing near.
+std::vector<size_t> corridor_candidates(const Polyline& ahead, const OccupancyMap& map) {
+  const double reach = ego_vehicle::kWidth / 2 * std::sqrt(2.0) + 0.01;
+  std::vector<Bounds> segments;
+  for (size_t i = 1; i < ahead.size(); ++i) {
+    Bounds segment = bounds_of({ahead.points()[i - 1], ahead.points()[i]});
+    segment.extend(Vec2(segment.min_x - reach, segment.min_y - reach));
+    segment.extend(Vec2(segment.max_x + reach, segment.max_y + reach));
+    segments.push_back(segment);
+  }
+  std::vector<size_t> candidates;
+  for (size_t i = 0; i < map.size(); ++i)
+    if (std::any_of(segments.begin(), segments.end(), [&](const Bounds& s) { return s.intersects(map.bounds(i)); }))
+      candidates.push_back(i);
+  return candidates;
+}
+
 // The nearest forecast entry ahead in the corridor (§9 "Leaders"), else the path's end.
 Leader find_leader(const Polyline& path, double progress, const SE2& pose, double corridor_length,
                    const OccupancyMap& map) {
   Leader none{path.length(), 0, ego_vehicle::kHalfLength};
   Polyline ahead = path.slice(progress, progress + corridor_length);
   if (ahead.size() < 2 || ahead.length() <= 0) return none;
+  const std::vector<size_t> candidates = corridor_candidates(ahead, map);
+  if (candidates.empty()) return none;
   Geometry corridor = Geometry::linestring(ahead.points()).buffer(ego_vehicle::kWidth / 2, CapStyle::square);
   Geometry footprint = Geometry::from_box(ego_vehicle::footprint(pose));
   bool found = false;
   Leader best;
   double best_distance = 0;
-  for (size_t i : map.intersecting(corridor)) {
+  for (size_t i : candidates) {
+    if (!map.polygon(i).intersects(corridor)) continue;
     if (path.project(map.polygon(i).centroid()).s <= progress) continue;
     double distance = footprint.distance(map.polygon(i));
     if (found && distance >= best_distance) continue;
@@ -120,18 +141,6 @@ std::vector<EgoState> idm_proposal(const Polyline& path, double target_speed, do
     states.push_back(path_state(path, x, ego.time_us + step * kStepUs));
   }
   return states;
-}
-
-// The v1.1 sub-metrics except EP, which needs every proposal's masked progress first.
-PdmSubScores proposal_sub_scores(const std::vector<EgoState>& simulated, const MetricCache& cache) {
-  PdmSubScores s;
-  PdmGeometry geometry = pdm_geometry(simulated, cache);
-  s.no_collision = no_at_fault_collisions(simulated, geometry, cache);
-  s.drivable_area = drivable_area_compliance(geometry);
-  s.driving_direction = driving_direction_compliance(geometry);
-  s.time_to_collision = time_to_collision_within_bound(simulated, geometry, cache);
-  s.comfort = comfort_checks(simulated).score;
-  return s;
 }
 
 }  // namespace
@@ -242,21 +251,18 @@ std::vector<EgoState> pdm_closed_trajectory(const PdmClosedInput& input, const M
     references.emplace_back(p.begin(), p.begin() + kNumSimulationStates);
   std::vector<std::vector<EgoState>> simulated = simulate_trajectories(input.ego, references);
 
-  std::vector<PdmSubScores> scores(proposals.size());
-  std::vector<double> masked(proposals.size());
-  for (size_t i = 0; i < proposals.size(); ++i) {
-    scores[i] = proposal_sub_scores(simulated[i], forecast_cache);
-    masked[i] = masked_progress(raw_progress(simulated[i], forecast_cache.centerline), scores[i].no_collision,
-                                scores[i].drivable_area);
+  std::vector<PdmEvaluation> evaluated;
+  double best_progress = 0;  // EP normalises by the best masked progress among the proposals (§9, §5 EP)
+  for (const std::vector<EgoState>& states : simulated) {
+    evaluated.push_back(evaluate_pdm(states, forecast_cache));
+    best_progress = std::max(best_progress, evaluated.back().masked_progress());
   }
-  // EP normalises by the best masked progress among the proposals themselves (§9, §5 EP).
-  double best_progress = *std::max_element(masked.begin(), masked.end());
   size_t best = 0;
   double best_score = -1;
   for (size_t i = 0; i < proposals.size(); ++i) {
-    scores[i].ego_progress =
-        ego_progress_score(masked[i], best_progress, scores[i].no_collision * scores[i].drivable_area);
-    double score = pdm_score(scores[i]);
+    PdmSubScores& s = evaluated[i].sub;
+    s.ego_progress = ego_progress_score(evaluated[i].masked_progress(), best_progress, s.no_collision * s.drivable_area);
+    double score = pdm_score(s);
     if (score > best_score) {  // strict: the first proposal wins ties
       best_score = score;
       best = i;

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
+#include <tuple>
 
 #include "common/error.h"
 
@@ -71,20 +73,42 @@ void check_arguments(int window, int polyorder, int deriv, double delta) {
   require(std::isfinite(delta) && delta > 0, "savgol: delta {} must be positive", delta);
 }
 
-// The edge samples [from, to) from a fit to the `window` samples starting at `start`; positions
-// are taken relative to the window's middle, which changes nothing but the conditioning.
-void fit_edge(const std::vector<double>& x, size_t start, size_t window, size_t from, size_t to,
-              int polyorder, int deriv, double delta, std::vector<double>& y) {
-  const double middle = (window - 1) / 2.0;
-  std::vector<double> positions(window);
-  for (size_t j = 0; j < window; ++j) positions[j] = j - middle;
-  for (size_t i = from; i < to; ++i) {
-    const std::vector<double> w =
-        fit_weights(positions, polyorder, double(i - start) - middle, deriv, delta);
-    double sum = 0;
-    for (size_t j = 0; j < window; ++j) sum += w[j] * x[start + j];
-    y[i] = sum;
-  }
+// Every weight savgol_filter needs for one window length: the interior's, and one set per edge
+// sample from a fit to the first / last `window` samples, positions taken relative to the
+// window's middle (which changes nothing but the conditioning). They do not depend on the signal
+// nor on its length.
+struct FilterWeights {
+  std::vector<double> interior;
+  std::vector<std::vector<double>> edge;  // edge[i]: output sample i of the window
+};
+
+FilterWeights filter_weights(int window, int polyorder, int deriv, double delta) {
+  const size_t len = size_t(window), half = len / 2;
+  const double middle = (len - 1) / 2.0;
+  std::vector<double> positions(len);
+  for (size_t j = 0; j < len; ++j) positions[j] = j - middle;
+  FilterWeights f;
+  f.interior = savgol_coeffs(window, polyorder, deriv, delta);
+  f.edge.resize(len);
+  for (size_t i = 0; i < len; ++i)
+    if (i < half || i >= len - half) f.edge[i] = fit_weights(positions, polyorder, double(i) - middle, deriv, delta);
+  return f;
+}
+
+// The scorer filters a handful of configurations thousands of times: their weights are computed
+// once per thread (the same values, so the same results).
+const FilterWeights& cached_filter_weights(int window, int polyorder, int deriv, double delta) {
+  thread_local std::map<std::tuple<int, int, int, double>, FilterWeights> cache;
+  const auto key = std::make_tuple(window, polyorder, deriv, delta);
+  auto it = cache.find(key);
+  if (it == cache.end()) it = cache.emplace(key, filter_weights(window, polyorder, deriv, delta)).first;
+  return it->second;
+}
+
+double dot(const std::vector<double>& w, const std::vector<double>& x, size_t start) {
+  double sum = 0;
+  for (size_t j = 0; j < w.size(); ++j) sum += w[j] * x[start + j];
+  return sum;
 }
 
 }  // namespace
@@ -101,17 +125,14 @@ std::vector<double> savgol_filter(const std::vector<double>& x, int window, int 
                                   int deriv, double delta) {
   require(!x.empty(), "savgol: empty signal");
   window = std::min<int>(window, int(x.size()));
-  const std::vector<double> w = savgol_coeffs(window, polyorder, deriv, delta);
+  check_arguments(window, polyorder, deriv, delta);
+  const FilterWeights& f = cached_filter_weights(window, polyorder, deriv, delta);
   const size_t n = x.size(), len = size_t(window), half = len / 2, lead = (len - 1) / 2;
   std::vector<double> y(n, 0.0);
-  // Interior: every sample whose window lies inside the signal (the rest is overwritten below).
-  for (size_t i = lead; i + len - lead <= n; ++i) {
-    double sum = 0;
-    for (size_t j = 0; j < len; ++j) sum += w[j] * x[i - lead + j];
-    y[i] = sum;
-  }
-  fit_edge(x, 0, len, 0, half, polyorder, deriv, delta, y);
-  fit_edge(x, n - len, len, n - half, n, polyorder, deriv, delta, y);
+  // Interior: every sample whose window lies inside the signal (the edges are overwritten below).
+  for (size_t i = lead; i + len - lead <= n; ++i) y[i] = dot(f.interior, x, i - lead);
+  for (size_t i = 0; i < half; ++i) y[i] = dot(f.edge[i], x, 0);
+  for (size_t i = n - half; i < n; ++i) y[i] = dot(f.edge[i - (n - len)], x, n - len);
   return y;
 }
 

@@ -15,38 +15,32 @@
 namespace sgdrive {
 namespace {
 
-// Every sub-score but EP, which needs the other proposal's progress, plus the raw progress.
-struct Evaluated {
-  PdmSubScores sub;
-  double raw_progress = 0;
-};
-
-Evaluated evaluate(const std::vector<EgoState>& states, const MetricCache& cache) {
-  const PdmGeometry geometry = pdm_geometry(states, cache);
-  Evaluated e;
-  e.sub.no_collision = no_at_fault_collisions(states, geometry, cache);
-  e.sub.drivable_area = drivable_area_compliance(geometry);
-  e.sub.driving_direction = driving_direction_compliance(geometry);
-  e.sub.time_to_collision = time_to_collision_within_bound(states, geometry, cache);
-  e.sub.comfort = comfort_checks(states).score;
-  e.raw_progress = raw_progress(states, cache.centerline);
-  return e;
-}
-
-double masked(const Evaluated& e) {
-  return masked_progress(e.raw_progress, e.sub.no_collision, e.sub.drivable_area);
-}
-
-ProposalScore finish(const Evaluated& e, double reference_masked) {
+ProposalScore finish(const PdmEvaluation& e, double reference_masked) {
   ProposalScore p;
   p.sub = e.sub;
   p.sub.ego_progress =
-      ego_progress_score(masked(e), reference_masked, e.sub.no_collision * e.sub.drivable_area);
+      ego_progress_score(e.masked_progress(), reference_masked, e.sub.no_collision * e.sub.drivable_area);
   p.score = pdm_score(p.sub);
   return p;
 }
 
 }  // namespace
+
+double PdmEvaluation::masked_progress() const {
+  return sgdrive::masked_progress(raw_progress, sub.no_collision, sub.drivable_area);
+}
+
+PdmEvaluation evaluate_pdm(const std::vector<EgoState>& simulated, const MetricCache& cache) {
+  const PdmGeometry geometry = pdm_geometry(simulated, cache);
+  PdmEvaluation e;
+  e.sub.no_collision = no_at_fault_collisions(simulated, geometry, cache);
+  e.sub.drivable_area = drivable_area_compliance(geometry);
+  e.sub.driving_direction = driving_direction_compliance(geometry);
+  e.sub.time_to_collision = time_to_collision_within_bound(simulated, geometry, cache);
+  e.sub.comfort = comfort_checks(simulated).score;
+  e.raw_progress = raw_progress(simulated, cache.centerline);
+  return e;
+}
 
 void check_trajectory(const Trajectory& trajectory, const std::string& token) {
   require(int(trajectory.poses.size()) == kTrajectoryPoses, "scene {}: trajectory has {} poses, expected {}",
@@ -64,31 +58,38 @@ void check_trajectory(const Trajectory& trajectory, const std::string& token) {
   }
 }
 
-PdmResult score_proposals(const MetricCache& cache, const std::vector<Trajectory>& agent_trajectories,
-                          int threads) {
-  for (const Trajectory& t : agent_trajectories) check_trajectory(t, cache.token);
-  PdmResult result;
-  result.token = cache.token;
+bool simulate_proposals(const MetricCache& cache, const std::vector<Trajectory>& trajectories, int threads,
+                        const std::function<void(size_t, std::vector<EgoState>)>& evaluate) {
+  for (const Trajectory& t : trajectories) check_trajectory(t, cache.token);
+  const bool with_reference = !cache.reference_trajectory.empty();
   try {
     const EgoState current = logged_ego_state(cache.ego, cache.timestamp_us);
-    std::vector<Evaluated> agents(agent_trajectories.size());
-    parallel_for(agents.size(), threads, [&](size_t i) {
-      agents[i] = evaluate(simulate_submission(current, cache.timestamp_us, agent_trajectories[i]), cache);
+    parallel_for(trajectories.size() + with_reference, threads, [&](size_t i) {
+      evaluate(i, i < trajectories.size()
+                      ? simulate_submission(current, cache.timestamp_us, trajectories[i])
+                      : simulate_trajectory(current, interpolate_states(cache.reference_trajectory, cache.timestamp_us)));
     });
-
-    double reference_masked = 0;  // absent reference: EP's "≤ 5 m" branch unless the agent exceeds it
-    result.reference_available = !cache.reference_trajectory.empty();
-    if (result.reference_available) {
-      // §3.1 step 4: the cached 51 states are resampled to 41 like a submission, then simulated.
-      const Evaluated reference = evaluate(
-          simulate_trajectory(current, interpolate_states(cache.reference_trajectory, cache.timestamp_us)), cache);
-      reference_masked = masked(reference);
-      result.reference = finish(reference, reference_masked);
-    }
-    for (const Evaluated& e : agents) result.proposals.push_back(finish(e, reference_masked));
   } catch (const Error& e) {
     fail("scene {}: {}", cache.token, e.what());
   }
+  return with_reference;
+}
+
+PdmResult score_proposals(const MetricCache& cache, const std::vector<Trajectory>& agent_trajectories,
+                          int threads) {
+  std::vector<PdmEvaluation> evaluated(agent_trajectories.size() + 1);  // the reference last
+  PdmResult result;
+  result.token = cache.token;
+  result.reference_available = simulate_proposals(
+      cache, agent_trajectories, threads,
+      [&](size_t i, std::vector<EgoState> states) { evaluated[i] = evaluate_pdm(states, cache); });
+  double reference_masked = 0;  // absent reference: EP's "≤ 5 m" branch unless the agent exceeds it
+  if (result.reference_available) {
+    reference_masked = evaluated.back().masked_progress();
+    result.reference = finish(evaluated.back(), reference_masked);
+  }
+  for (size_t i = 0; i < agent_trajectories.size(); ++i)
+    result.proposals.push_back(finish(evaluated[i], reference_masked));
   return result;
 }
 

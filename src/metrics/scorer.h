@@ -3,6 +3,7 @@
 // reference as NAVSIM batches them (index 0 = PDM-Closed, then the agent's proposals).
 #pragma once
 
+#include <functional>
 #include <vector>
 
 #include "metrics/metric_cache.h"
@@ -33,6 +34,24 @@ constexpr double kMaxPoseDistance_m = 600;
 // Throws Error naming the scene token on a malformed trajectory (pose count, interval,
 // non-finite or absurd pose).
 void check_trajectory(const Trajectory& trajectory, const std::string& token);
+
+// The v1.1 sub-scores of one simulated proposal but EP, which needs the other proposals of its
+// batch (§5 EP), and the raw progress EP is computed from. PDM-Closed selects with it too (§9).
+struct PdmEvaluation {
+  PdmSubScores sub;  // ego_progress 0 until the batch is known
+  double raw_progress = 0;
+  double masked_progress() const;  // raw · NC · DAC (§5 EP)
+};
+PdmEvaluation evaluate_pdm(const std::vector<EgoState>& simulated, const MetricCache& cache);
+
+// The part both scorers share (§3): checks every trajectory, then simulates each of them and
+// PDM-Closed's reference (§3.1 step 4: its 51 cached states resampled to 41 like a submission)
+// from the cache's current ego state and hands proposal i's 41 states to evaluate(i, states),
+// i = trajectories.size() for the reference. Proposals run in parallel (`threads`, 0 = all
+// cores), so `evaluate` must write only slot i. Returns whether the cache has a reference;
+// errors name the scene token.
+bool simulate_proposals(const MetricCache& cache, const std::vector<Trajectory>& trajectories, int threads,
+                        const std::function<void(size_t, std::vector<EgoState>)>& evaluate);
 
 // Scores every agent trajectory of one scene. EP normalises each proposal by the max of its own
 // and the reference's masked progress (NAVSIM scores [PDM-Closed, agent] pairs, §5 EP), so the

@@ -93,31 +93,6 @@ std::vector<Vec2> to_px(const View& v, const std::vector<Vec2>& points, Given fr
   return out;
 }
 
-void trace(cairo_t* cr, const std::vector<Vec2>& px, bool closed) {
-  cairo_new_path(cr);
-  for (size_t i = 0; i < px.size(); ++i) {
-    if (i == 0) cairo_move_to(cr, px[i].x, px[i].y);
-    else cairo_line_to(cr, px[i].x, px[i].y);
-  }
-  if (closed) cairo_close_path(cr);
-}
-
-void fill(cairo_t* cr, const std::vector<Vec2>& px, uint32_t rgb) {
-  trace(cr, px, true);
-  set_color(cr, rgb);
-  cairo_fill(cr);
-}
-
-// Strokes an open path; dash = {on, off} in pixels, empty for a solid line.
-void stroke(cairo_t* cr, const std::vector<Vec2>& px, uint32_t rgb, double width, std::vector<double> dash = {}) {
-  trace(cr, px, false);
-  set_color(cr, rgb);
-  cairo_set_line_width(cr, width);
-  cairo_set_dash(cr, dash.data(), static_cast<int>(dash.size()), 0);
-  cairo_stroke(cr);
-  cairo_set_dash(cr, nullptr, 0, 0);
-}
-
 Bounds bounds_of_points(const std::vector<Vec2>& points) {
   Bounds b;
   for (Vec2 p : points) b.extend(p);
@@ -265,18 +240,6 @@ std::vector<Vec2> positions(const std::vector<SE2>& poses) {
   return out;
 }
 
-void draw_dots(cairo_t* cr, const std::vector<Vec2>& px, uint32_t rgb, double radius) {
-  for (Vec2 p : px) {
-    cairo_new_path(cr);
-    cairo_arc(cr, p.x, p.y, radius, 0, 2 * M_PI);
-    set_color(cr, rgb);
-    cairo_fill_preserve(cr);
-    set_color(cr, 0xffffff);
-    cairo_set_line_width(cr, 0.8);
-    cairo_stroke(cr);
-  }
-}
-
 // A trajectory from the current pose (the origin) through `points` (ego frame), dots at the poses.
 void draw_path(cairo_t* cr, const View& v, std::vector<Vec2> points, uint32_t rgb, double width) {
   std::vector<Vec2> px = to_px(v, points, Given::in_ego);
@@ -305,54 +268,19 @@ void draw_extra(cairo_t* cr, const View& v, const std::vector<BevTrajectory>& ex
   for (const BevTrajectory& t : extra) draw_path(cr, v, positions(t.trajectory.poses), t.rgb, 2.2 * v.ui);
 }
 
-struct LegendEntry {
-  std::string label;
-  uint32_t rgb;
-  bool is_box;  // a filled square; otherwise a line with a dot
-};
-
 std::vector<LegendEntry> legend_entries(const Scene& scene, const std::vector<BevTrajectory>& extra) {
-  std::vector<LegendEntry> entries{{"ego", bev_color::ego, true}};
+  std::vector<LegendEntry> entries{{"ego", bev_color::ego, Swatch::box}};
   for (int c = 0; c < kNumAgentClasses; ++c) {
     AgentClass cls = static_cast<AgentClass>(c);
     const auto& anns = scene.current().annotations;
     if (std::any_of(anns.begin(), anns.end(), [cls](const Annotation& a) { return a.cls == cls; }))
-      entries.push_back({to_string(cls), bev_color::agent(cls), true});
+      entries.push_back({to_string(cls), bev_color::agent(cls), Swatch::box});
   }
-  if (!scene.current().roadblock_ids.empty()) entries.push_back({"route", bev_color::route, true});
-  entries.push_back({"history", bev_color::history, false});
-  entries.push_back({"log future (4 s)", bev_color::future, false});
-  for (const BevTrajectory& t : extra) entries.push_back({t.label, t.rgb, false});
+  if (!scene.current().roadblock_ids.empty()) entries.push_back({"route", bev_color::route, Swatch::box});
+  entries.push_back({"history", bev_color::history, Swatch::line});
+  entries.push_back({"log future (4 s)", bev_color::future, Swatch::line});
+  for (const BevTrajectory& t : extra) entries.push_back({t.label, t.rgb, Swatch::line});
   return entries;
-}
-
-// Entries flow left to right in rows along the bottom edge, up to x = `right` (pixels).
-void draw_legend(cairo_t* cr, const View& v, const std::vector<LegendEntry>& entries, double right) {
-  double font = 11 * v.ui, row = 17 * v.ui, pad = 7 * v.ui, swatch = 14 * v.ui, gap = 5 * v.ui, spacing = 14 * v.ui;
-  std::vector<Vec2> cells;  // (x offset, row) of each entry
-  double x = 0, width = 0, limit = right - 3 * pad;
-  int rows = 1;
-  for (const LegendEntry& e : entries) {
-    double w = swatch + gap + text_width(cr, e.label, font);
-    if (x > 0 && x + w > limit) x = 0, ++rows;
-    cells.push_back({x, double(rows - 1)});
-    width = std::max(width, x + w);
-    x += w + spacing;
-  }
-  double h = rows * row + 2 * pad, left = pad, top = 2 * v.centre - pad - h;
-  draw_panel(cr, left, top, width + 2 * pad, h);
-  for (size_t i = 0; i < entries.size(); ++i) {
-    const LegendEntry& e = entries[i];
-    double sx = left + pad + cells[i].x, cy = top + pad + row * (cells[i].y + 0.5);
-    if (e.is_box) {
-      double s = swatch * 0.7, x0 = sx + (swatch - s) / 2;
-      fill(cr, {{x0, cy - s / 2}, {x0 + s, cy - s / 2}, {x0 + s, cy + s / 2}, {x0, cy + s / 2}}, e.rgb);
-    } else {
-      stroke(cr, {{sx, cy}, {sx + swatch, cy}}, e.rgb, 2.2 * v.ui);
-      draw_dots(cr, {{sx + swatch / 2, cy}}, e.rgb, 2.4 * v.ui);
-    }
-    draw_text(cr, e.label, sx + swatch + gap, cy + font * 0.36, font, kText);
-  }
 }
 
 void draw_header(cairo_t* cr, const View& v, const Frame& frame) {
@@ -433,7 +361,7 @@ Image render_bev(const Scene& scene, const BevOptions& options, const std::vecto
   double scale_bar_left = draw_scale_bar(cr, v);
   if (options.legend) {
     draw_header(cr, v, frame);
-    draw_legend(cr, v, legend_entries(scene, extra), scale_bar_left - 7 * v.ui);
+    draw_legend(cr, legend_entries(scene, extra), 0, 2 * v.centre, scale_bar_left - 7 * v.ui, v.ui);
   }
   return canvas.to_image();
 }

@@ -126,4 +126,106 @@ void draw_panel(cairo_t* cr, double x, double y, double width, double height) {
   cairo_stroke(cr);
 }
 
+void trace(cairo_t* cr, const std::vector<Vec2>& px, bool closed) {
+  cairo_new_path(cr);
+  for (size_t i = 0; i < px.size(); ++i) {
+    if (i == 0) cairo_move_to(cr, px[i].x, px[i].y);
+    else cairo_line_to(cr, px[i].x, px[i].y);
+  }
+  if (closed) cairo_close_path(cr);
+}
+
+void fill(cairo_t* cr, const std::vector<Vec2>& px, uint32_t rgb) {
+  trace(cr, px, true);
+  set_color(cr, rgb);
+  cairo_fill(cr);
+}
+
+void stroke(cairo_t* cr, const std::vector<Vec2>& px, uint32_t rgb, double width, std::vector<double> dash) {
+  trace(cr, px, false);
+  set_color(cr, rgb);
+  cairo_set_line_width(cr, width);
+  cairo_set_dash(cr, dash.data(), static_cast<int>(dash.size()), 0);
+  cairo_stroke(cr);
+  cairo_set_dash(cr, nullptr, 0, 0);
+}
+
+void draw_dots(cairo_t* cr, const std::vector<Vec2>& px, uint32_t rgb, double radius) {
+  for (Vec2 p : px) {
+    cairo_new_path(cr);
+    cairo_arc(cr, p.x, p.y, radius, 0, 2 * M_PI);
+    set_color(cr, rgb);
+    cairo_fill_preserve(cr);
+    set_color(cr, 0xffffff);
+    cairo_set_line_width(cr, 0.8);
+    cairo_stroke(cr);
+  }
+}
+
+namespace {
+
+void draw_swatch(cairo_t* cr, const LegendEntry& e, double x, double cy, double swatch, double ui) {
+  double s = swatch * 0.7, x0 = x + (swatch - s) / 2;
+  std::vector<Vec2> square{{x0, cy - s / 2}, {x0 + s, cy - s / 2}, {x0 + s, cy + s / 2}, {x0, cy + s / 2}};
+  switch (e.swatch) {
+    case Swatch::box: fill(cr, square, e.rgb); break;
+    case Swatch::outline:
+      square.push_back(square.front());
+      stroke(cr, square, e.rgb, 1.6 * ui);
+      break;
+    case Swatch::line:
+      stroke(cr, {{x, cy}, {x + swatch, cy}}, e.rgb, 2.2 * ui);
+      draw_dots(cr, {{x + swatch / 2, cy}}, e.rgb, 2.4 * ui);
+      break;
+  }
+}
+
+// Sizes of the legend in pixels at ui scale 1.
+struct LegendMetrics {
+  double font, row, pad, swatch, gap, spacing;
+  explicit LegendMetrics(double ui)
+      : font(11 * ui), row(17 * ui), pad(7 * ui), swatch(14 * ui), gap(5 * ui), spacing(14 * ui) {}
+};
+
+struct LegendLayout {
+  std::vector<Vec2> cells;  // (x offset, row) of each entry
+  double width = 0;
+  int rows = 1;
+};
+
+LegendLayout layout_legend(cairo_t* cr, const std::vector<LegendEntry>& entries, double left, double right,
+                           const LegendMetrics& m) {
+  LegendLayout layout;
+  double x = 0, limit = right - left - 3 * m.pad;
+  for (const LegendEntry& e : entries) {
+    double w = m.swatch + m.gap + text_width(cr, e.label, m.font);
+    if (x > 0 && x + w > limit) x = 0, ++layout.rows;
+    layout.cells.push_back({x, double(layout.rows - 1)});
+    layout.width = std::max(layout.width, x + w);
+    x += w + m.spacing;
+  }
+  return layout;
+}
+
+}  // namespace
+
+double legend_height(cairo_t* cr, const std::vector<LegendEntry>& entries, double left, double right, double ui) {
+  LegendMetrics m(ui);
+  return layout_legend(cr, entries, left, right, m).rows * m.row + 3 * m.pad;
+}
+
+void draw_legend(cairo_t* cr, const std::vector<LegendEntry>& entries, double left, double bottom, double right,
+                 double ui) {
+  constexpr uint32_t kText = 0x262626;
+  LegendMetrics m(ui);
+  LegendLayout layout = layout_legend(cr, entries, left, right, m);
+  double h = layout.rows * m.row + 2 * m.pad, panel_left = left + m.pad, top = bottom - m.pad - h;
+  draw_panel(cr, panel_left, top, layout.width + 2 * m.pad, h);
+  for (size_t i = 0; i < entries.size(); ++i) {
+    double sx = panel_left + m.pad + layout.cells[i].x, cy = top + m.pad + m.row * (layout.cells[i].y + 0.5);
+    draw_swatch(cr, entries[i], sx, cy, m.swatch, ui);
+    draw_text(cr, entries[i].label, sx + m.swatch + m.gap, cy + m.font * 0.36, m.font, kText);
+  }
+}
+
 }  // namespace sgdrive

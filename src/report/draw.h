@@ -1,5 +1,5 @@
 // Small Cairo helpers shared by the report figures: an opaque ARGB32 canvas that converts to an
-// sgdrive::Image, hex colours, image painting and toy-API text.
+// sgdrive::Image, hex colours, image painting, toy-API text, paths in pixels and the legend.
 #pragma once
 
 #include <cairo.h>
@@ -7,8 +7,10 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "common/image.h"
+#include "geometry/se2.h"
 
 namespace sgdrive {
 
@@ -46,5 +48,28 @@ double text_width(cairo_t* cr, const std::string& text, double size, bool bold =
 
 // A rounded, translucent white panel that keeps legends and headers readable over the map.
 void draw_panel(cairo_t* cr, double x, double y, double width, double height);
+
+// Paths through pixel points: traced (a new path), filled opaque, or stroked open with
+// dash = {on, off} in pixels (empty for a solid line).
+void trace(cairo_t* cr, const std::vector<Vec2>& px, bool closed);
+void fill(cairo_t* cr, const std::vector<Vec2>& px, uint32_t rgb);
+void stroke(cairo_t* cr, const std::vector<Vec2>& px, uint32_t rgb, double width, std::vector<double> dash = {});
+// Filled dots with a thin white rim (trajectory poses).
+void draw_dots(cairo_t* cr, const std::vector<Vec2>& px, uint32_t rgb, double radius);
+
+// A legend entry's swatch: a filled square, a square outline, or a line with a dot.
+enum class Swatch { box, outline, line };
+struct LegendEntry {
+  std::string label;
+  uint32_t rgb;
+  Swatch swatch;
+};
+
+// Entries flow left to right in rows on a panel whose bottom-left corner lies `pad` (7 ui px)
+// inside (left, bottom), wrapping before x = right; ui scales text and swatches.
+void draw_legend(cairo_t* cr, const std::vector<LegendEntry>& entries, double left, double bottom, double right,
+                 double ui);
+// The height draw_legend's panel and its outer pad take with the same arguments.
+double legend_height(cairo_t* cr, const std::vector<LegendEntry>& entries, double left, double right, double ui);
 
 }  // namespace sgdrive

@@ -53,6 +53,13 @@ inline std::array<float, 4> one_hot(DrivingCommand c) {
   v[static_cast<int>(c)] = 1;
   return v;
 }
+// The inverse: the largest entry's command (unknown when all are 0).
+inline DrivingCommand command_from_one_hot(const std::array<float, 4>& v) {
+  int best = 3;
+  for (int i = 0; i < 4; ++i)
+    if (v[size_t(i)] > v[size_t(best)]) best = i;
+  return static_cast<DrivingCommand>(best);
+}
 
 struct EgoStatus {
   SE2 pose;             // rear axle, world frame

@@ -34,7 +34,7 @@ std::string build_chat_prompt(const ChatPrompt& prompt, int tokens_per_tile) {
     question = kImagePlaceholder + "\n" + question;
 
   std::string text = "<|im_start|>system\n" + prompt.system + kTurnEnd;
-  for (const ChatTurn& turn : prompt.history) text += kUser + turn.question + kTurnEnd + kAssistant + turn.answer + kTurnEnd;
+  for (const ChatExchange& turn : prompt.history) text += kUser + turn.question + kTurnEnd + kAssistant + turn.answer + kTurnEnd;
   text += kUser + question + kTurnEnd + kAssistant;
 
   // Replace placeholders in order, each search starting after the previous block so that text

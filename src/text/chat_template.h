@@ -10,13 +10,13 @@ namespace sgdrive {
 // The default InternVL3 system message (§7), exact bytes.
 const std::string& internvl_system_prompt();
 
-struct ChatTurn {
+struct ChatExchange {
   std::string question, answer;
 };
 
 struct ChatPrompt {
   std::string system = internvl_system_prompt();
-  std::vector<ChatTurn> history;  // earlier turns, oldest first
+  std::vector<ChatExchange> history;  // earlier turns, oldest first
   std::string question;
   std::vector<int> image_tiles;   // per image, in placeholder order: its number of tiles N_i
 };

@@ -56,14 +56,16 @@ TEST(ConstantVelocity, StraightAheadAtTheCurrentSpeed) {
     EXPECT_EQ(t.poses[k - 1].y, 0);
     EXPECT_EQ(t.poses[k - 1].heading, 0);
   }
-  EXPECT_THROW(agent.plan_privileged(scene), Error);  // it may not read the future
+  EXPECT_THROW(agent.plan_privileged(scene, MetricCache{}), Error);  // it may not read the future
 }
 
 TEST(Human, ReplaysTheLoggedFutureAndIsPrivileged) {
   HumanAgent agent;
   EXPECT_TRUE(agent.privileged());
   Scene scene = northbound_scene();
-  Trajectory t = plan_scene(agent, scene);
+  const MetricCache no_cache;  // the human reads the scene only (this one has no map to cache)
+  EXPECT_THROW(plan_scene(agent, scene), Error);  // privileged: needs the metric cache
+  Trajectory t = plan_scene(agent, scene, no_cache);
   ASSERT_EQ(t.poses.size(), 8u);
   for (int k = 1; k <= 8; ++k) {
     EXPECT_NEAR(t.poses[k - 1].x, 2.0 * k, 1e-12);
@@ -71,7 +73,7 @@ TEST(Human, ReplaysTheLoggedFutureAndIsPrivileged) {
   }
   EXPECT_THROW(agent.plan(agent_input(scene)), Error);
   scene.frames.resize(8);  // only 4 future frames
-  EXPECT_THROW(plan_scene(agent, scene), Error);
+  EXPECT_THROW(plan_scene(agent, scene, no_cache), Error);
 }
 
 TEST(Agents, FactoryKnowsItsNames) {
@@ -94,10 +96,10 @@ TEST(PdmClosedAgent, SubmitsTheCachedReferenceEveryHalfSecond) {
   EXPECT_TRUE(agent.privileged());  // it reads the map and the true agents
   const Scene scene = generated_scene();
   EXPECT_THROW(agent.plan(agent_input(scene)), Error);
-  const Trajectory t = plan_scene(agent, scene);
-
   MetricCache cache = build_metric_cache(scene, NavsimVersion::v1);
+  EXPECT_THROW(plan_scene(agent, scene, cache), Error);  // no reference in the cache yet
   add_pdm_closed_reference(scene, cache);
+  const Trajectory t = plan_scene(agent, scene, cache);
   ASSERT_EQ(cache.reference_trajectory.size(), 51u);
   ASSERT_EQ(t.poses.size(), 8u);
   EXPECT_EQ(t.interval_s, 0.5);

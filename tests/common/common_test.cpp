@@ -9,6 +9,7 @@
 #include "common/config.h"
 #include "common/image.h"
 #include "common/parallel.h"
+#include "common/presets.h"
 #include "common/progress.h"
 #include "common/rng.h"
 
@@ -81,6 +82,32 @@ TEST(Config, MalformedFileNamesThePath) {
     EXPECT_NE(std::string(e.what()).find(p.string()), std::string::npos);
   }
   EXPECT_THROW(read_json_file((temp_dir() / "absent.json").string()), Error);
+}
+
+TEST(Presets, FileWithBaseMergesIntoTheBuiltinPreset) {
+  const nlohmann::json tiny = load_preset_json("sgdrive", "tiny", "run config").json;
+  fs::path p = temp_dir() / "variant.json";
+  std::ofstream(p) << R"({"base": "tiny", "stage1a": {"steps": 3}, "qa": false})";
+  const PresetJson variant = load_preset_json("sgdrive", p.string(), "run config");
+  EXPECT_EQ(variant.where, p.string());
+  EXPECT_FALSE(variant.json.contains("base"));
+  EXPECT_EQ(variant.json["stage1a"]["steps"], 3);
+  EXPECT_EQ(variant.json["qa"], false);
+  // Keys the file leaves out keep the preset's values, inside a patched object too.
+  EXPECT_EQ(variant.json["stage1a"]["lr"], tiny["stage1a"]["lr"]);
+  EXPECT_EQ(variant.json["stage1b"], tiny["stage1b"]);
+  EXPECT_EQ(variant.json.size(), tiny.size());
+
+  std::ofstream(p) << R"({"base": "nonesuch"})";
+  try {
+    load_preset_json("sgdrive", p.string(), "run config");
+    FAIL() << "accepted an unknown base";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("nonesuch"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(p.string()), std::string::npos) << e.what();
+  }
+  std::ofstream(p) << R"({"base": 7})";
+  EXPECT_THROW(load_preset_json("sgdrive", p.string(), "run config"), Error);
 }
 
 TEST(Rng, SameSeedSameStreamDifferentSeedsDiffer) {

@@ -236,6 +236,23 @@ TEST(Epdms, HistoryComfortSeesTheLoggedPast) {
   EXPECT_EQ(history_comfort_checks({}, calm()).score, 1);  // no history: HC = 1
 }
 
+TEST(Epdms, AgentsAndReferenceCarryTheHistoryTheHumanDoesNot) {
+  // A past braking at −5 m/s² fails HC for every proposal batched with it — the agent and
+  // PDM-Closed's reference, filter or not — but not for the human, scored without history (§6).
+  MetricCache cache = road_v2();
+  add_reference(cache, 10);
+  cache.past_human_states = past(cache.timestamp_us - 1'500'000, -5, 0);
+  cache.human_trajectory = straight(10);
+  for (bool filter : {false, true}) {
+    EpdmsResult r = score_proposals_epdms(cache, {straight(10)}, 1, filter);
+    EXPECT_EQ(r.human_filter_applied, filter);
+    EXPECT_EQ(r.reference.sub.history_comfort, 0) << filter;
+    if (filter) EXPECT_EQ(r.human.history_comfort, 1);
+    // The human passes HC, so the filter leaves the agent's 0 alone.
+    EXPECT_EQ(r.proposals[0].sub.history_comfort, 0) << filter;
+  }
+}
+
 TEST(Epdms, HistoryComfortShiftsAccelerationsToTheBoxCentre) {
   // ax = 0 and a constant heading, but a yaw-rate field ω: NAVSIM's shift adds 1.461·ω².
   // ω = 1.5: 3.287 > 2.40 fails; ω = 1.2: 2.104 passes (the heading-based yaw checks ignore ω).

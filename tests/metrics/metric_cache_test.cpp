@@ -230,6 +230,11 @@ TEST(Observation, CollisionQueriesFindIntersectingBoxes) {
   ASSERT_EQ(hits.size(), 1u);
   EXPECT_EQ(step.token(hits[0]), "near");
   EXPECT_TRUE(step.intersecting(Geometry::from_box(clear)).empty());
+  // Bounds alone: "near" spans x 8..12, "far" 48..52; touching counts, the gap between does not.
+  EXPECT_TRUE(step.any_near(bounds_of({{7, -1}, {8, 1}})));
+  EXPECT_TRUE(step.any_near(bounds_of({{52, 0}, {60, 0.5}})));
+  EXPECT_FALSE(step.any_near(bounds_of({{12.01, -1}, {47.99, 1}})));
+  EXPECT_FALSE(step.any_near(bounds_of({{9, 5}, {11, 6}})));  // beside it
 }
 
 TEST(Observation, RedLightsOfOnRouteConnectorsOnly) {

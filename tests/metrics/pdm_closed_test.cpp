@@ -174,6 +174,17 @@ TEST(PdmClosed, ReferenceOfGeneratedScenes) {
     // The ground-truth observation is back in place.
     ASSERT_EQ(cache.observation.steps.size(), 51u);
     EXPECT_EQ(cache.observation.steps[0].objects().size(), ground_truth_objects);
+
+    // PDM-Closed scores against its own forecast, so a v2 cache (41 steps, red lights, initial
+    // overlaps removed) gets the very same reference: the evaluator builds it once per scene.
+    MetricCache v2 = build_metric_cache(scene, NavsimVersion::v2);
+    add_pdm_closed_reference(scene, v2);
+    ASSERT_EQ(v2.reference_trajectory.size(), ref.size());
+    for (size_t i = 0; i < ref.size(); ++i) {
+      EXPECT_EQ(v2.reference_trajectory[i].x, ref[i].x) << i;
+      EXPECT_EQ(v2.reference_trajectory[i].y, ref[i].y) << i;
+      EXPECT_EQ(v2.reference_trajectory[i].heading, ref[i].heading) << i;
+    }
   }
 }
 

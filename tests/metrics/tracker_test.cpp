@@ -137,6 +137,97 @@ TEST(Tracker, StraightReferenceIsTrackedWithinCentimetres) {
   }
 }
 
+// The textbook normal equations of §3.4 — A built row by row, AᵀA + P by rank-one updates, a
+// Cholesky solve — that the tracker's integrator-structured fit must reproduce to the bit.
+namespace dense {
+constexpr int kN = LqrTracker::kNumSteps;
+constexpr double kDt = 0.1;
+using Matrix = std::vector<std::vector<double>>;
+
+std::vector<double> solve(Matrix m, std::vector<double> b) {
+  for (int j = 0; j < kN; ++j) {
+    for (int k = 0; k < j; ++k) m[j][j] -= m[j][k] * m[j][k];
+    m[j][j] = std::sqrt(m[j][j]);
+    for (int i = j + 1; i < kN; ++i) {
+      for (int k = 0; k < j; ++k) m[i][j] -= m[i][k] * m[j][k];
+      m[i][j] /= m[j][j];
+    }
+  }
+  for (int i = 0; i < kN; ++i) {
+    for (int k = 0; k < i; ++k) b[i] -= m[i][k] * b[k];
+    b[i] /= m[i][i];
+  }
+  for (int i = kN - 1; i >= 0; --i) {
+    for (int k = i + 1; k < kN; ++k) b[i] -= m[k][i] * b[k];
+    b[i] /= m[i][i];
+  }
+  return b;
+}
+
+// Row r = scale_r·(dt, dt², …, dt² up to column last_r, 0, …).
+std::vector<double> profile(const std::vector<double>& scale, const std::vector<int>& last, const std::vector<double>& y,
+                            Matrix m) {
+  std::vector<double> rhs(kN, 0);
+  for (size_t r = 0; r < y.size(); ++r) {
+    std::vector<double> a(kN, 0);
+    a[0] = scale[r] * kDt;
+    for (int j = 1; j <= last[r]; ++j) a[j] = scale[r] * (kDt * kDt);
+    for (int i = 0; i < kN; ++i) {
+      rhs[i] += a[i] * y[r];
+      for (int j = 0; j < kN; ++j) m[i][j] += a[i] * a[j];
+    }
+  }
+  const std::vector<double> z = solve(m, rhs);
+  std::vector<double> out(kN);
+  double sum = 0;
+  out[0] = z[0];
+  for (int k = 1; k < kN; ++k) out[k] = z[0] + (sum += z[k]) * kDt;
+  return out;
+}
+}  // namespace dense
+
+TEST(Tracker, ProfilesEqualTheDenseNormalEquationsToTheBit) {
+  // An S-bend with a speed change, at UTM-like coordinates.
+  std::vector<EgoState> reference;
+  for (int k = 0; k <= 40; ++k) {
+    double t = 0.1 * k;
+    reference.push_back(state_at(664000 + 8 * t + 0.4 * t * t, 3997000 + 3 * std::sin(t), 0.3 * std::cos(t)));
+  }
+  const LqrTracker tracker(reference);
+  using dense::kN;
+  std::vector<double> scale, y;
+  std::vector<int> last;
+  for (int r = 0; r < 2 * kN; ++r) {
+    const int k = r / 2;
+    scale.push_back(r % 2 == 0 ? std::cos(reference[k].heading) : std::sin(reference[k].heading));
+    last.push_back(k);
+    y.push_back(r % 2 == 0 ? reference[k + 1].x - reference[k].x : reference[k + 1].y - reference[k].y);
+  }
+  dense::Matrix jerk(kN, std::vector<double>(kN, 0));  // 1e-4·‖a_{j+1} − a_j‖², §3.4
+  for (int j = 1; j + 1 < kN; ++j) {
+    jerk[j][j] += 1e-4, jerk[j + 1][j + 1] += 1e-4;
+    jerk[j][j + 1] -= 1e-4, jerk[j + 1][j] -= 1e-4;
+  }
+  const std::vector<double> velocity = dense::profile(scale, last, y, jerk);
+  std::vector<double> speeds(velocity), heading_steps;
+  std::vector<int> steps;
+  for (int k = 0; k < kN; ++k) {
+    heading_steps.push_back(principal_value(reference[k + 1].heading - reference[k].heading));
+    steps.push_back(k);
+  }
+  dense::Matrix rates(kN, std::vector<double>(kN, 0));
+  rates[0][0] = 1e-10;
+  for (int j = 1; j < kN; ++j) rates[j][j] = 1e-2;
+  const std::vector<double> curvature = dense::profile(speeds, steps, heading_steps, rates);
+  for (int k = 0; k < kN; ++k) {
+    EXPECT_EQ(tracker.velocity_profile()[k], velocity[k]) << k;
+    EXPECT_EQ(tracker.curvature_profile()[k], curvature[k]) << k;
+  }
+  // Not a degenerate fit: |d/dt (x, y)| = |(8, 3)| ≈ 8.5 m/s at the start, mostly along the heading.
+  EXPECT_GT(tracker.velocity_profile()[0], 7.5);
+  EXPECT_LT(tracker.velocity_profile()[0], 9.5);
+}
+
 TEST(Tracker, LongitudinalLawByHand) {
   auto reference = resample_trajectory(state_at(0, 0, 0, 10), kT0, straight(10));
   LqrTracker tracker(reference);

@@ -30,8 +30,16 @@ double best_seconds(int repeats, const torch::Device& device, const std::functio
   return best;
 }
 
-// The machine's float32 matmul rate: square 2048² products, repeated for at least a second.
-double sgemm_gflops(const torch::Device& device) {
+torch::ScalarType parse_dtype(const std::string& name) {
+  if (name == "float32") return torch::kFloat;
+  if (name == "bfloat16") return torch::kBFloat16;
+  fail("--dtype '{}': expected float32 or bfloat16", name);
+}
+
+}  // namespace
+
+double sgemm_gflops(const std::string& device_name) {
+  const torch::Device device(device_name);
   const int64_t n = 2048;
   torch::Tensor a = torch::randn({n, n}, torch::TensorOptions().device(device));
   torch::Tensor b = torch::randn({n, n}, torch::TensorOptions().device(device));
@@ -45,7 +53,6 @@ double sgemm_gflops(const torch::Device& device) {
   return 2.0 * n * n * n * reps / elapsed / 1e9;
 }
 
-// Matmul FLOPs (2 per multiply-add) of the vision tower and projector for `tiles` tiles.
 double vit_flops(const VlmConfig& c, int tiles) {
   const VisionConfig& v = c.vision;
   const double T = double(v.grid()) * v.grid() + 1, W = v.width;
@@ -56,8 +63,7 @@ double vit_flops(const VlmConfig& c, int tiles) {
   return tiles * (patch + v.layers * layer + projector);
 }
 
-// Matmul FLOPs of a prefill of L tokens up to the final norm (no LM head, as SGDrive runs it). The
-// attention counts the full L×L square, which is what attention() computes before masking.
+// The attention counts the full L×L square, which is what attention() computes before masking.
 double prefill_flops(const LlmConfig& c, int64_t L) {
   const double h = c.hidden, q = double(c.heads) * c.head_dim, kv = double(c.kv_heads) * c.head_dim;
   const double projections = 2.0 * L * h * (2 * q + 2 * kv);
@@ -71,14 +77,6 @@ double peak_rss_mb() {
   getrusage(RUSAGE_SELF, &usage);
   return usage.ru_maxrss / 1024.0;  // Linux reports KiB
 }
-
-torch::ScalarType parse_dtype(const std::string& name) {
-  if (name == "float32") return torch::kFloat;
-  if (name == "bfloat16") return torch::kBFloat16;
-  fail("--dtype '{}': expected float32 or bfloat16", name);
-}
-
-}  // namespace
 
 int run_vlm_bench(const VlmBenchOptions& o) {
   VlmConfig config = load_vlm_config(o.config);
@@ -95,7 +93,7 @@ int run_vlm_bench(const VlmBenchOptions& o) {
   fmt::print("model {}  ({:.3f} B parameters, {}, {} on {} thread(s))\n", config.name,
              parameter_count(config) / 1e9, o.dtype, device.str(), torch::get_num_threads());
 
-  const double sgemm = sgemm_gflops(device);
+  const double sgemm = sgemm_gflops(device.str());
   report["sgemm_gflops"] = sgemm;
   fmt::print("{:<28} {:>10.1f} GFLOP/s\n", "sgemm fp32 2048²", sgemm);
 

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "model/vlm/vlm_config.h"
+
 namespace sgdrive::vlm {
 
 struct VlmBenchOptions {
@@ -23,5 +25,14 @@ struct VlmBenchOptions {
 // Prints a table (sgemm GFLOP/s, ViT ms per tile, prefill tokens/s and its share of sgemm
 // throughput, peak RSS); returns the process exit status.
 int run_vlm_bench(const VlmBenchOptions& options);
+
+// The figures other benches share (`sgdrive bench plan`).
+// The machine's float32 matmul rate on `device`: square 2048² products, for at least a second.
+double sgemm_gflops(const std::string& device);
+// Matmul FLOPs (2 per multiply-add) of the vision tower and projector for `tiles` tiles.
+double vit_flops(const VlmConfig& config, int tiles);
+// Matmul FLOPs of a prefill of `tokens` tokens up to the final norm (no LM head, as SGDrive runs it).
+double prefill_flops(const LlmConfig& config, int64_t tokens);
+double peak_rss_mb();
 
 }  // namespace sgdrive::vlm

@@ -226,6 +226,22 @@ torch::Tensor SafetensorsFile::read(const std::string& name, std::optional<torch
   return t;
 }
 
+torch::Tensor SafetensorsFile::read_rows(const std::string& name, int64_t first, int64_t count,
+                                         std::optional<torch::ScalarType> dtype) const {
+  const TensorEntry& e = entry(name);
+  const int64_t rows = e.shape.empty() ? 0 : e.shape[0];
+  require(first >= 0 && count >= 0 && first + count <= rows, "{}: tensor '{}' has {} rows, not rows [{}, {})", path_,
+          name, rows, first, first + count);
+  std::vector<int64_t> shape = e.shape;
+  shape[0] = count;
+  torch::Tensor t = torch::empty(shape, torch::dtype(to_scalar_type(e.dtype)));
+  const uint64_t row_bytes = rows > 0 ? (e.end - e.begin) / uint64_t(rows) : 0;
+  require(pread_all(fd_, t.data_ptr(), row_bytes * uint64_t(count), data_start_ + e.begin + row_bytes * uint64_t(first)),
+          "{}: tensor '{}' could not be read (file truncated?)", path_, name);
+  if (dtype && *dtype != t.scalar_type()) t = t.to(*dtype);
+  return t;
+}
+
 Checkpoint Checkpoint::open(const std::string& path) {
   std::string file = path;
   if (fs::is_directory(path)) {

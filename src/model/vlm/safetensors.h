@@ -55,6 +55,10 @@ class SafetensorsFile {
 
   // The tensor in the file's dtype, or converted to `dtype` when given.
   torch::Tensor read(const std::string& name, std::optional<torch::ScalarType> dtype = std::nullopt) const;
+  // Rows [first, first + count) along the first dimension only (a cache read of a few samples
+  // from a large shard); rows outside the tensor are an Error naming file and tensor.
+  torch::Tensor read_rows(const std::string& name, int64_t first, int64_t count,
+                          std::optional<torch::ScalarType> dtype = std::nullopt) const;
 
  private:
   std::string path_;

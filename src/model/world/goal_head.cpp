@@ -7,7 +7,7 @@ namespace sgdrive::world_model {
 
 namespace nn = torch::nn;
 
-GoalHeadImpl::GoalHeadImpl(int64_t d, const GoalHeadConfig& c) {
+GoalHeadImpl::GoalHeadImpl(int64_t d, const GoalHeadConfig& c) : output_scale_(c.output_scale_m) {
   mlp = register_module("mlp", nn::Sequential());
   for (int s = 0; s < c.stages; ++s) {
     for (int i = 0; i < c.linears_per_stage; ++i) {
@@ -21,7 +21,7 @@ GoalHeadImpl::GoalHeadImpl(int64_t d, const GoalHeadConfig& c) {
 }
 
 torch::Tensor GoalHeadImpl::forward(const torch::Tensor& token) {
-  return mlp->forward(token.dim() == 3 ? token.squeeze(1) : token);
+  return output_scale_ * mlp->forward(token.dim() == 3 ? token.squeeze(1) : token);
 }
 
 torch::Tensor goal_loss(const torch::Tensor& prediction, const torch::Tensor& target) {

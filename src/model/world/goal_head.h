@@ -9,7 +9,7 @@
 namespace sgdrive::world_model {
 
 // `stages` × [`linears_per_stage` × (Linear d→d, ReLU), LayerNorm(d)], then Linear(d → 2); about
-// 37.8 M parameters at d = 1536 (§6.3 [E]).
+// 37.8 M parameters at d = 1536 (§6.3 [E]); the output times output_scale_m.
 class GoalHeadImpl : public torch::nn::Module {
  public:
   GoalHeadImpl(int64_t hidden, const GoalHeadConfig& config);
@@ -17,6 +17,9 @@ class GoalHeadImpl : public torch::nn::Module {
   torch::Tensor forward(const torch::Tensor& token);
 
   torch::nn::Sequential mlp{nullptr};
+
+ private:
+  double output_scale_;
 };
 TORCH_MODULE(GoalHead);
 

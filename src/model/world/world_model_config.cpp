@@ -31,6 +31,7 @@ void read_config(ConfigReader& r, WorldEncoderConfig& c) {
   r.get("heads", c.heads, 1, 256);
   r.get("ego_dim", c.ego_dim, 1, 1024);
   r.get("history_dim", c.history_dim, 1, 1024);
+  r.get("residual", c.residual);
   r.finish();
 }
 
@@ -101,6 +102,7 @@ void read_config(ConfigReader& r, AgentLossConfig& c) {
 void read_config(ConfigReader& r, GoalHeadConfig& c) {
   r.get("stages", c.stages, 0, 64);
   r.get("linears_per_stage", c.linears_per_stage, 1, 64);
+  r.get("output_scale_m", c.output_scale_m, 1e-3, 1e3);
   r.finish();
 }
 

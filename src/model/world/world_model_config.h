@@ -31,6 +31,13 @@ struct WorldEncoderConfig {
   int heads = 8;          // torch MultiheadAttention heads over width d
   int ego_dim = 11;       // §2.3: command one-hot 4 | acceleration 2 | pose 3 | velocity 2
   int history_dim = 12;   // §2.4: 4 poses × (x, y, ψ)
+  // false (the released code): no residual connections. At the §4.2 initialisation each layer
+  // then shrinks the queries ~100×, so from the second layer on the attention is uniform and every
+  // query of a bank leaves the encoder with the same vector: a group's queries differ only by
+  // their RoPE positions until training grows the weights. true adds q ← q + sublayer(q) around
+  // each of the three sublayers, keeping the bank's per-query identity (the tiny preset, which
+  // must learn to tell its agent queries apart in a few hundred steps).
+  bool residual = false;
 };
 
 // §5: causal = the plain causal + padding mask; structured = the block-wise mask of §5.1.
@@ -84,6 +91,10 @@ struct AgentLossConfig {
 struct GoalHeadConfig {
   int stages = 4;
   int linears_per_stage = 4;
+  // The output is multiplied by this (metres). 1 is the released code; a larger scale lets a head
+  // that starts near 0 reach goals 10–30 m away in a few hundred steps (the tiny preset's 2-core
+  // budget) instead of tens of thousands at lr 1e-3.
+  double output_scale_m = 1;
 };
 
 // §7: L = L_text + occ·(L_occ(t) + L_occ(t+n)) + agent·(L_agent(t) + L_agent(t+n)) + goal·L_goal.

@@ -10,7 +10,8 @@ static nn::Sequential two_layer_mlp(int64_t in, int64_t mid, int64_t out) {
   return nn::Sequential(nn::Linear(in, mid), nn::ReLU(), nn::Linear(mid, out));
 }
 
-VisualCrossAttentionImpl::VisualCrossAttentionImpl(int64_t d, const WorldEncoderConfig& config) {
+VisualCrossAttentionImpl::VisualCrossAttentionImpl(int64_t d, const WorldEncoderConfig& config)
+    : residual_(config.residual) {
   attention = register_module("attention", nn::ModuleList());
   mlp = register_module("mlp", nn::ModuleList());
   bottleneck = register_module("bottleneck", nn::ModuleList());
@@ -24,11 +25,12 @@ VisualCrossAttentionImpl::VisualCrossAttentionImpl(int64_t d, const WorldEncoder
 torch::Tensor VisualCrossAttentionImpl::forward(torch::Tensor q, const torch::Tensor& visual) {
   // torch's MultiheadAttention is sequence-first: [L, B, d].
   const torch::Tensor v = visual.transpose(0, 1);
+  auto apply = [&](const torch::Tensor& q, const torch::Tensor& update) { return residual_ ? q + update : update; };
   for (size_t i = 0; i < attention->size(); ++i) {
-    q = std::get<0>(attention[i]->as<nn::MultiheadAttention>()->forward(q.transpose(0, 1), v, v, {}, false))
-            .transpose(0, 1);
-    q = mlp[i]->as<nn::Sequential>()->forward(q);
-    q = bottleneck[i]->as<nn::Sequential>()->forward(q);
+    q = apply(q, std::get<0>(attention[i]->as<nn::MultiheadAttention>()->forward(q.transpose(0, 1), v, v, {}, false))
+                     .transpose(0, 1));
+    q = apply(q, mlp[i]->as<nn::Sequential>()->forward(q));
+    q = apply(q, bottleneck[i]->as<nn::Sequential>()->forward(q));
   }
   return q;
 }

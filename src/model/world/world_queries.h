@@ -14,7 +14,7 @@ namespace sgdrive::world_model {
 
 // §4.2 step 1 (`WmEncoder`): `layers` × [q ← MHA(q, V, V); q ← Linear(d,d) → ReLU → Linear(d,d);
 // q ← Linear(d,d/2) → ReLU → Linear(d/2,d)], with no residual connection and no normalisation
-// anywhere (the released code's block, reproduced exactly).
+// anywhere (the released code's block, reproduced exactly; `residual` adds them, see its comment).
 class VisualCrossAttentionImpl : public torch::nn::Module {
  public:
   VisualCrossAttentionImpl(int64_t width, const WorldEncoderConfig& config);
@@ -22,6 +22,9 @@ class VisualCrossAttentionImpl : public torch::nn::Module {
   torch::Tensor forward(torch::Tensor queries, const torch::Tensor& visual);
 
   torch::nn::ModuleList attention{nullptr}, mlp{nullptr}, bottleneck{nullptr};
+
+ private:
+  bool residual_ = false;
 };
 TORCH_MODULE(VisualCrossAttention);
 

@@ -1,0 +1,73 @@
+#include "model/world/sgdrive.h"
+
+#include "common/error.h"
+
+namespace sgdrive::world_model {
+namespace {
+
+bool same_counts(const QueryCounts& a, const QueryCounts& b) {
+  return a.occ == b.occ && a.agent == b.agent && a.goal == b.goal && a.dream_world == b.dream_world;
+}
+
+}  // namespace
+
+SGDriveImpl::SGDriveImpl(const vlm::VlmConfig& vlm_config, const WorldModelConfig& world_config)
+    : config_(world_config) {
+  require(vlm_config.llm.hidden == world_config.hidden, "SGDrive: the world model's width {} is not the LLM's {} ({}, {})",
+          world_config.hidden, vlm_config.llm.hidden, world_config.name, vlm_config.name);
+  vlm = register_module("vlm", vlm::InternVL(vlm_config));
+  encoder = register_module("encoder", WorldQueryEncoder(world_config));
+  heads = register_module("heads", WorldHeads(world_config));
+}
+
+SGDriveOutput SGDriveImpl::forward(const WorldBatch& batch) {
+  const int64_t b = batch.size();
+  const torch::Tensor images = vlm->encode_images(batch.pixel_values);  // [B·tiles, T, d]
+  torch::Tensor embeddings = vlm->embed(batch.input_ids, images, batch.tokens.image_context);
+  const bool with_queries = batch.queries.world_tokens() > 0;
+  torch::Tensor positions;
+  if (with_queries) {
+    require(same_counts(batch.queries, config_.queries),
+            "SGDrive: the batch's query blocks are not the world model's ({} / {} / {} tokens, dream {})",
+            config_.queries.occ, config_.queries.agent, config_.queries.goal, config_.queries.dream_world);
+    // §4.2: V is the sample's whole visual sequence, every frame's tiles in order.
+    const torch::Tensor visual = images.reshape({b, -1, images.size(2)});
+    const EncodedQueries q = encoder->forward(visual, batch.ego, batch.history);
+    positions = query_positions(batch.layouts);
+    embeddings = replace_query_embeddings(embeddings, positions, q.dream.defined() ? torch::cat({q.world, q.dream}, 1) : q.world);
+  }
+  const torch::Tensor mask = attention_bias(batch.layouts, batch.key_valid, config_.mask, embeddings.scalar_type(),
+                                            embeddings.device());
+  SGDriveOutput out;
+  out.hidden = vlm->prefill(embeddings, mask);
+  if (with_queries) out.states = gather_query_states(out.hidden, positions, config_.queries);
+  return out;
+}
+
+torch::Tensor text_loss(vlm::InternVLImpl& vlm, const torch::Tensor& hidden, const torch::Tensor& labels) {
+  const torch::Tensor where = labels.ne(kIgnoreLabel).flatten().nonzero().squeeze(1);
+  const torch::Tensor rows = hidden.reshape({-1, hidden.size(2)}).index_select(0, where);
+  const torch::Tensor targets = labels.flatten().index_select(0, where);
+  return torch::nn::functional::cross_entropy(vlm.logits(rows).to(torch::kFloat32), targets);
+}
+
+Stage1Loss stage1_loss(SGDriveImpl& model, const WorldBatch& batch, const SGDriveOutput& output,
+                       torch::Generator& generator, bool world) {
+  Stage1Loss loss;
+  std::vector<torch::Tensor> terms;
+  if (batch.labels.ne(kIgnoreLabel).any().item<bool>()) {
+    loss.text = text_loss(*model.vlm, output.hidden, batch.labels);
+    terms.push_back(model.config().loss_weights.text * loss.text);
+  }
+  if (world) {
+    require(batch.queries.world_tokens() > 0, "stage-1 loss: the world terms need a batch with query blocks");
+    loss.world = model.heads->loss(model.heads->forward(output.states), batch.targets, generator);
+    terms.push_back(loss.world.total);
+  }
+  require(!terms.empty(), "stage-1 loss: the batch has no labelled token and no world terms were asked for");
+  loss.total = terms[0];
+  for (size_t i = 1; i < terms.size(); ++i) loss.total = loss.total + terms[i];
+  return loss;
+}
+
+}  // namespace sgdrive::world_model

@@ -1,0 +1,59 @@
+// SGDrive's stage-1 network (sgdrive.md §1, §3–§7): the InternVL3 backbone, the world-query
+// encoder whose output replaces the query placeholders' embeddings, one prefill under the
+// attention mask of `mask_mode`, the query states gathered per group, and the heads over them.
+//
+//   SGDrive model(vlm_config, world_config);
+//   SGDriveOutput out = model->forward(batch);          // hidden states + query states
+//   Stage1Loss loss = stage1_loss(*model, batch, out, generator, /*world=*/true);
+#pragma once
+
+#include <torch/torch.h>
+
+#include "model/vlm/internvl.h"
+#include "model/world/world_batch.h"
+#include "model/world/world_heads.h"
+#include "model/world/world_queries.h"
+
+namespace sgdrive::world_model {
+
+struct SGDriveOutput {
+  torch::Tensor hidden;  // [B, L, d] after the final RMSNorm (§3)
+  QueryStates states;    // the query slots per group (empty in a text-only batch)
+};
+
+class SGDriveImpl : public torch::nn::Module {
+ public:
+  SGDriveImpl(const vlm::VlmConfig& vlm_config, const WorldModelConfig& world_config);
+
+  // §10 steps 1–4 (§1's data flow): the batch's tiles through the vision tower and projector, the
+  // token embeddings with the image rows, the encoded queries in the query rows (when the batch has
+  // query blocks), one prefill with the structured or causal mask ANDed with the padding.
+  SGDriveOutput forward(const WorldBatch& batch);
+
+  const WorldModelConfig& config() const { return config_; }
+
+  vlm::InternVL vlm{nullptr};
+  WorldQueryEncoder encoder{nullptr};
+  WorldHeads heads{nullptr};
+
+ private:
+  WorldModelConfig config_;
+};
+TORCH_MODULE(SGDrive);
+
+// §7 L_text: next-token cross-entropy at the positions whose label is not kIgnoreLabel, averaged
+// over them. hidden [B, L, d], labels [B, L]; the LM head runs on the labelled rows only.
+torch::Tensor text_loss(vlm::InternVLImpl& vlm, const torch::Tensor& hidden, const torch::Tensor& labels);
+
+struct Stage1Loss {
+  torch::Tensor text;   // undefined when the batch has no labelled token
+  WorldLoss world;      // terms undefined unless `world`
+  torch::Tensor total;  // text_weight · L_text + the weighted world terms (§7)
+};
+
+// The stage-1 objective of one batch: the text loss (stage 1a and 1b) plus, with `world`, the heads'
+// losses against batch.targets (stage 1b).
+Stage1Loss stage1_loss(SGDriveImpl& model, const WorldBatch& batch, const SGDriveOutput& output,
+                       torch::Generator& generator, bool world);
+
+}  // namespace sgdrive::world_model

@@ -1,0 +1,196 @@
+#include "train/sgdrive_agent.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+
+#include "common/atomic_file.h"
+#include "common/error.h"
+#include "common/parallel.h"
+#include "common/progress.h"
+#include "common/rng.h"
+#include "features/ego_inputs.h"
+#include "model/planner/sgdrive_planner.h"
+#include "train/checkpoint.h"
+#include "train/query_cache.h"
+#include "train/world_run.h"
+
+namespace sgdrive {
+namespace {
+
+namespace fs = std::filesystem;
+using world_model::WorldBatch;
+using world_model::WorldExample;
+
+torch::Tensor row_tensor(const float* values, int64_t n) { return torch::from_blob(const_cast<float*>(values), {1, n}).clone(); }
+
+// §10 steps 1–4 for a batch of samples: the query states of the frozen stage-1 model.
+world_model::QueryStates query_states(WorldRun& world, const std::vector<const WorldSample*>& samples) {
+  const world_model::BatchFormat format = batch_format(world.config, world.tokenizer, true);
+  std::vector<WorldExample> examples;
+  for (const WorldSample* s : samples) examples.push_back(world_model::trajectory_example(*s, format));
+  std::vector<const WorldExample*> batch;
+  for (const WorldExample& e : examples) batch.push_back(&e);
+  const WorldBatch b = world_model::make_world_batch(batch, format, false);
+  return world.model->forward(b).states;
+}
+
+// A Scene holding only what an agent may see: the 4 history frames, poses relative to the current one.
+Scene history_scene(const AgentInput& input) {
+  Scene scene;
+  scene.metadata.token = input.token;
+  for (int i = 0; i < Scene::kNumHistoryFrames; ++i) {
+    Frame f;
+    const AgentEgoStatus& e = input.ego[size_t(i)];
+    f.ego.pose = e.pose;
+    f.ego.velocity = e.velocity;
+    f.ego.acceleration = e.acceleration;
+    f.command = command_from_one_hot(e.command);
+    if (size_t(i) < input.sensors.size()) f.sensors = input.sensors[size_t(i)];
+    scene.frames.push_back(std::move(f));
+  }
+  return scene;
+}
+
+class SGDriveAgent : public Agent {
+ public:
+  SGDriveAgent(WorldRun world, planner::SGDrivePlanner planner) : world_(std::move(world)), planner_(std::move(planner)) {
+    planner_->eval();
+  }
+  std::string name() const override { return "sgdrive"; }
+  SensorRequest sensors() const override {
+    const FeatureConfig& f = world_.config.features;
+    SensorRequest request{{f.camera}, false, {}};
+    for (int k = Scene::kNumHistoryFrames - f.num_frames; k < Scene::kNumHistoryFrames; ++k) request.frames.push_back(k);
+    return request;
+  }
+  Trajectory plan(const AgentInput& input) const override {
+    torch::NoGradGuard no_grad;
+    const WorldSample sample = world_inputs(history_scene(input), world_.config.features);
+    planner::PlannerInputs inputs{query_states(world_, {&sample}), row_tensor(sample.status.data(), kPlannerStatusDim),
+                                  row_tensor(sample.history.data(), kHistoryDim)};
+    at::Generator generator = at::detail::createCPUGenerator(hash_string(input.token));
+    const torch::Tensor normalized = planner_->sample(inputs, generator).contiguous();
+    const float* v = normalized.data_ptr<float>();
+    return denormalize_trajectory(std::vector<float>(v, v + normalized.numel()));
+  }
+
+ private:
+  mutable WorldRun world_;
+  mutable planner::SGDrivePlanner planner_;
+};
+
+std::string world_run_of(const std::string& planner_run) {
+  const std::string path = (fs::path(planner_run) / "world.json").string();
+  const nlohmann::json json = nlohmann::json::parse(read_file(path), nullptr, false);
+  require(json.is_object() && json.contains("world_run") && json["world_run"].is_string(),
+          "{}: expected {{\"world_run\": \"<stage-1 run folder>\"}}", path);
+  return json["world_run"].get<std::string>();
+}
+
+}  // namespace
+
+CacheReport cache_query_states(const std::string& world_run, const std::string& data, const std::string& split,
+                               const std::string& out, int threads, bool fp16) {
+  const auto start = std::chrono::steady_clock::now();
+  torch::set_num_threads(resolve_threads(threads));
+  WorldRun world = load_world_run(world_run);
+  const Dataset dataset(data);
+  QueryCacheWriter writer(out, {fp16, 256});
+  std::vector<std::string> todo;
+  for (const std::string& token : dataset.scene_tokens(split))
+    if (!writer.contains(token)) todo.push_back(token);
+  CacheReport report;
+  // Samples are built and run in chunks, so memory holds one chunk's images and LiDAR grids.
+  const size_t chunk = 32, batch = 4;
+  Progress progress("cache " + split, todo.size(), "scenes");
+  torch::NoGradGuard no_grad;
+  for (size_t begin = 0; begin < todo.size(); begin += chunk) {
+    const size_t end = std::min(todo.size(), begin + chunk);
+    std::vector<WorldSample> samples(end - begin);
+    parallel_for(samples.size(), resolve_threads(threads), [&](size_t i) {
+      const std::string& token = todo[begin + i];
+      samples[i] = build_world_sample(load_world_sample_scene(dataset, token, world.config.features), world.config.features);
+    });
+    for (size_t b = 0; b < samples.size(); b += batch) {
+      std::vector<const WorldSample*> part;
+      for (size_t i = b; i < std::min(samples.size(), b + batch); ++i) part.push_back(&samples[i]);
+      const world_model::QueryStates states = query_states(world, part);
+      for (size_t i = 0; i < part.size(); ++i) {
+        world_model::QueryStates one;
+        for (int g = 0; g < world_model::kQueryGroups; ++g)
+          if (states.groups[size_t(g)].defined()) one.groups[size_t(g)] = states.groups[size_t(g)].narrow(0, int64_t(i), 1);
+        const WorldSample& s = *part[i];
+        writer.add(s.token, one, row_tensor(s.status.data(), kPlannerStatusDim)[0],
+                   row_tensor(s.history.data(), kHistoryDim)[0],
+                   row_tensor(s.future_normalized.data(), int64_t(s.future_normalized.size())).reshape({-1, 3}));
+        ++report.computed;
+        progress.advance();
+      }
+    }
+  }
+  writer.finish();
+  progress.finish();
+  report.scenes = writer.size();
+  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return report;
+}
+
+SGDrivePlannerReport train_sgdrive_planner(const SGDrivePlannerOptions& options) {
+  fs::create_directories(options.out);
+  const std::string world_json = (fs::path(options.out) / "world.json").string();
+  const std::string world_run = fs::absolute(options.world_run).lexically_normal().string();
+  if (fs::exists(world_json)) {
+    require(world_run_of(options.out) == world_run, "{}: the run was trained on the stage-1 run {}, not {}",
+            options.out, world_run_of(options.out), world_run);
+  } else {
+    write_file_atomic(world_json, nlohmann::json{{"world_run", world_run}}.dump(2) + "\n");
+  }
+  // The planner config: the file given, else the stage-1 run config's "stage2" section.
+  std::string config_path = options.config_path;
+  if (config_path.empty()) {
+    config_path = (fs::path(options.out) / "stage2.json").string();
+    if (!fs::exists(config_path)) {
+      const std::string path = (fs::path(options.world_run) / "config.json").string();
+      const nlohmann::json run = nlohmann::json::parse(read_file(path), nullptr, false);
+      require(run.is_object() && run.contains("stage2"), "{}: no \"stage2\" section; pass --config", path);
+      write_file_atomic(config_path, run["stage2"].dump(2) + "\n");
+    }
+  }
+  SGDrivePlannerReport report;
+  const std::string train_cache = (fs::path(options.out) / ("cache-" + options.split)).string();
+  report.train_cache = cache_query_states(options.world_run, options.data, options.split, train_cache, options.threads,
+                                          options.fp16);
+  std::string eval_cache;
+  const std::vector<std::string> splits = Dataset(options.data).splits();
+  if (!options.eval_split.empty() && std::find(splits.begin(), splits.end(), options.eval_split) != splits.end()) {
+    eval_cache = (fs::path(options.out) / ("cache-" + options.eval_split)).string();
+    report.eval_cache = cache_query_states(options.world_run, options.data, options.eval_split, eval_cache,
+                                           options.threads, options.fp16);
+  }
+  PlannerTrainOptions train;
+  train.cache = train_cache;
+  train.eval_cache = eval_cache;
+  train.out = options.out;
+  train.config_path = config_path;
+  train.resume = options.resume && has_checkpoint(options.out);  // a run killed while caching starts fresh
+  train.threads = resolve_threads(options.threads);
+  train.stop_after = options.stop_after;
+  report.planner = train_planner(train);
+  return report;
+}
+
+std::unique_ptr<Agent> load_sgdrive_agent(const std::string& planner_run) {
+  // The evaluator plans scenes on parallel threads; one intra-op thread each avoids oversubscription.
+  torch::set_num_threads(1);
+  WorldRun world = load_world_run(world_run_of(planner_run));
+  const std::string checkpoint = latest_checkpoint(planner_run);
+  const PlannerRunConfig config = parse_planner_run_config(checkpoint_config(checkpoint), checkpoint + "/config.json");
+  planner::SGDrivePlanner planner(config.planner);
+  load_model_weights(checkpoint, *planner);
+  return std::make_unique<SGDriveAgent>(std::move(world), std::move(planner));
+}
+
+}  // namespace sgdrive

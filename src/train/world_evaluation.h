@@ -1,0 +1,30 @@
+// Evaluation of the stage-1 world heads on held-out samples (issue 5 "evaluation on the test
+// split"): the heads' outputs as plain predictions, scored by features/world_eval against the
+// samples' targets, beside the trivial baselines (all-free occupancy, no detections, mean goal).
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "features/world_eval.h"
+#include "model/world/sgdrive.h"
+
+namespace sgdrive {
+
+// The heads' outputs of a batch forward as one WorldPrediction per sample: occupancy thresholded
+// at p(occupied) ≥ 0.5, every agent query with its box and class probabilities, the goal.
+std::vector<WorldPrediction> world_predictions(world_model::SGDriveImpl& model, const world_model::WorldBatch& batch,
+                                               const world_model::SGDriveOutput& output);
+
+// The predictions of `samples` (trajectory chats with query blocks), `batch_size` at a time.
+std::vector<WorldPrediction> predict_world(world_model::SGDriveImpl& model, const std::vector<WorldSample>& samples,
+                                           const world_model::BatchFormat& format, int batch_size);
+
+// The model's figures under their WorldEvaluator names and the baselines' as "baseline_<name>";
+// `baseline_goal` is the train split's mean goal.
+std::map<std::string, double> evaluate_world(world_model::SGDriveImpl& model, const std::vector<WorldSample>& samples,
+                                             const world_model::BatchFormat& format, Vec2 baseline_goal,
+                                             int batch_size);
+
+}  // namespace sgdrive

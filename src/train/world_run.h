@@ -1,0 +1,62 @@
+// The configuration, data and model of an SGDrive stage-1 run (torch side of world_train.h). A
+// run config names its parts (VLM, world model, tokenizer presets or files), the camera tiling, the
+// feature switches and one TrainConfig per stage. Presets: configs/sgdrive/<name>.json.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <string>
+#include <vector>
+
+#include "features/sample.h"
+#include "model/vlm/image_preprocess.h"
+#include "model/vlm/vlm_config.h"
+#include "model/world/sgdrive.h"
+#include "model/world/world_model_config.h"
+#include "scene/dataset.h"
+#include "text/tokenizer.h"
+#include "train/train_config.h"
+
+namespace sgdrive {
+
+struct WorldRunConfig {
+  std::string vlm = "tiny";          // configs/model preset or file
+  std::string world_model = "tiny";  // configs/world_model preset or file
+  std::string tokenizer = "tiny";    // configs/tokenizer preset or a tokenizer.json
+  std::string init_weights;          // optional: an InternVL3 safetensors folder loaded into the VLM
+  vlm::TilingConfig tiling;          // tile_size must be the vision tower's image size
+  FeatureConfig features;            // its query counts come from the world model
+  bool qa = true;                    // stage 1a trains on the frames' QA pairs too (§9.1)
+  bool run_stage1a = true;           // false: 1b starts from the initial (or init_weights) VLM
+  TrainConfig stage1a, stage1b;
+  nlohmann::json stage2;             // the planner run's config (planner_run.h), for `train planner`
+
+  // Resolved from the names above by parse_world_run_config.
+  vlm::VlmConfig vlm_config;
+  world_model::WorldModelConfig world_config;
+};
+void read_config(ConfigReader& reader, WorldRunConfig& config);
+// `text`: the JSON of a run config; `where` names it in errors. Checks that the parts fit together.
+WorldRunConfig parse_world_run_config(const std::string& text, const std::string& where);
+// The JSON text of a preset name or a file.
+std::string world_run_config_text(const std::string& name_or_path, std::string& where);
+
+// The samples of `split` (its first max_samples scenes when > 0), built on `threads` threads.
+std::vector<WorldSample> load_world_samples(const Dataset& data, const std::string& split,
+                                            const FeatureConfig& features, int threads, int64_t max_samples = 0);
+
+// The network of a run config, initialised from stage1b.seed (init_weights loaded when set).
+world_model::SGDrive make_sgdrive(const WorldRunConfig& config);
+
+// How a run config turns samples into batches; `queries` false gives the text-only (1a) format.
+world_model::BatchFormat batch_format(const WorldRunConfig& config, const Tokenizer& tokenizer, bool queries);
+
+// A finished stage-1 run: its config and the stage-1b weights (eval mode).
+struct WorldRun {
+  WorldRunConfig config;
+  Tokenizer tokenizer;
+  world_model::SGDrive model{nullptr};
+};
+WorldRun load_world_run(const std::string& run_dir);
+
+}  // namespace sgdrive

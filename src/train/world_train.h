@@ -1,0 +1,45 @@
+// SGDrive stage 1 (sgdrive.md §9.1–§9.2): 1a driving-QA adaptation (text loss only, the frames'
+// QA pairs and the text-only trajectory chat), then 1b world-knowledge SFT (the trajectory chat
+// with the query blocks: text loss plus the occupancy, agent and goal heads, §7). Torch-free, for
+// the CLI.
+//
+//   sgdrive train world --config tiny --data D --out RUN   →  train_world
+//   RUN/stage1a/, RUN/stage1b/: each a train run (log.jsonl, step-N/, latest); RUN/config.json
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+
+namespace sgdrive {
+
+struct WorldTrainOptions {
+  std::string data;         // dataset file
+  std::string out;          // RUN/
+  std::string config = "tiny";  // a configs/sgdrive preset or a JSON file; on --resume the run's own
+  std::string split = "train";
+  std::string eval_split = "test";  // the world-head evaluation after stage 1b, when the data set has it
+  bool resume = false;
+  int threads = 0;          // sample building and torch threads (0 = all cores)
+  int64_t stop_after = 0;   // > 0: stop after this many steps of the current stage (as if killed)
+  int64_t max_samples = 0;  // > 0: train on the first n scenes only (tests, over-fitting)
+};
+
+struct StageReport {
+  int64_t examples = 0, start_step = 0, steps = 0, total_steps = 0;
+  double seconds = 0;
+  std::map<std::string, double> final_terms;  // the last step's loss terms
+};
+
+struct WorldTrainReport {
+  int64_t samples = 0;
+  double load_seconds = 0;
+  StageReport stage1a, stage1b;
+  std::map<std::string, double> evaluation;  // world-head figures on eval_split (empty if not run)
+  std::string checkpoint;                    // the final stage-1b checkpoint folder
+  bool complete = false;                     // both stages finished (false after stop_after)
+};
+
+WorldTrainReport train_world(const WorldTrainOptions& options);
+
+}  // namespace sgdrive

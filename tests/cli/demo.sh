@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# sgdrive demo end to end on a mini world with very short training (issue 6): every step runs,
+# the report holds both score tables with all five agents and links figures that exist, and a
+# rerun continues from the finished runs and reproduces the same scores.
+set -eu
+sgdrive=$1
+tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
+source "$(dirname "$0")/mini_world.bash"
+make_mini_world "$sgdrive" 11 "$tmp/mini.sqlite"
+cat > "$tmp/run.json" <<'JSON'
+{"base": "tiny", "features": {"num_frames": 1},
+ "stage1a": {"steps": 1, "batch_size": 2, "warmup_steps": 1, "log_interval": 1},
+ "stage1b": {"steps": 2, "batch_size": 2, "warmup_steps": 1, "log_interval": 1},
+ "stage2": {"train": {"epochs": 2, "warmup_steps": 1, "log_interval": 1}}}
+JSON
+demo=("$sgdrive" demo --data "$tmp/mini.sqlite" --config "$tmp/run.json" --out "$tmp/demo" --threads 2 --figures 2)
+SGDRIVE_QUIET=1 "${demo[@]}" >"$tmp/log"
+grep -q "report:    $tmp/demo/report.md" "$tmp/log"
+report=$tmp/demo/report.md
+for agent in human constant_velocity ego_mlp pdm_closed sgdrive; do
+  [ "$(grep -c "^| $agent " "$report")" -eq 2 ] || { echo "$agent: not in both tables"; cat "$report"; exit 1; }
+done
+# Every linked figure exists and is a PNG.
+grep -o '([^()]*\.png)' "$report" | tr -d '()' | while read -r f; do
+  [ "$(head -c 4 "$tmp/demo/$f" | od -An -tx1 | tr -d ' \n')" = "89504e47" ] || { echo "bad figure $f"; exit 1; }
+done
+[ "$(grep -c '\.png)' "$report")" -ge 6 ]  # 4 training curves + 2 scenes
+# One CSV row per test scene for SGDrive, as for the human.
+tests=$("$sgdrive" info --data "$tmp/mini.sqlite" --list test | wc -l)
+[ "$tests" -gt 0 ] && [ "$(($(wc -l <"$tmp/demo/eval/sgdrive-pdms.csv") - 1))" -eq "$tests" ]
+# A rerun finds every run finished and scores the same.
+cp "$tmp/demo/eval/sgdrive-pdms.csv" "$tmp/first.csv"
+SGDRIVE_QUIET=1 "${demo[@]}" >/dev/null
+cmp "$tmp/first.csv" "$tmp/demo/eval/sgdrive-pdms.csv"
