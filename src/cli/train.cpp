@@ -78,7 +78,7 @@ void add_train_world(CLI::App& train) {
   cmd->add_option("--threads", options->threads, "Sample building and torch threads (0 = all cores)")
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();
-  cmd->add_option("--max-samples", options->max_samples, "Train on the first N scenes only (0 = all)")
+  cmd->add_option("--max-samples", options->max_samples, "Train (and evaluate) on N scenes only, evenly spaced over the split (0 = all)")
       ->check(CLI::Range(int64_t(0), int64_t(1) << 40));
   cmd->add_option("--stop-after", options->stop_after, "Stop each stage after N steps, as if killed (for tests)")
       ->check(CLI::Range(int64_t(0), int64_t(1) << 40));

@@ -125,7 +125,13 @@ std::vector<WorldSample> load_world_samples(const Dataset& data, const std::stri
                                             const FeatureConfig& features, int threads, int64_t max_samples) {
   std::vector<std::string> tokens = data.scene_tokens(split);
   require(!tokens.empty(), "{}: split '{}' has no scenes", data.path(), split);
-  if (max_samples > 0 && int64_t(tokens.size()) > max_samples) tokens.resize(size_t(max_samples));
+  if (max_samples > 0 && int64_t(tokens.size()) > max_samples) {
+    // Evenly spaced over the split: its first scenes are consecutive windows of one log, nearly
+    // the same inputs with different targets.
+    std::vector<std::string> spread;
+    for (int64_t i = 0; i < max_samples; ++i) spread.push_back(tokens[size_t(i * int64_t(tokens.size()) / max_samples)]);
+    tokens = std::move(spread);
+  }
   std::vector<WorldSample> samples(tokens.size());
   Progress progress("samples " + split, tokens.size(), "scenes");
   parallel_for(tokens.size(), resolve_threads(threads), [&](size_t i) {

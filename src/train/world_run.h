@@ -41,7 +41,8 @@ WorldRunConfig parse_world_run_config(const std::string& text, const std::string
 // The JSON text of a preset name or a file.
 std::string world_run_config_text(const std::string& name_or_path, std::string& where);
 
-// The samples of `split` (its first max_samples scenes when > 0), built on `threads` threads.
+// The samples of `split` (max_samples of them, evenly spaced over the split, when > 0), built on
+// `threads` threads.
 std::vector<WorldSample> load_world_samples(const Dataset& data, const std::string& split,
                                             const FeatureConfig& features, int threads, int64_t max_samples = 0);
 

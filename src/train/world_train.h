@@ -22,7 +22,7 @@ struct WorldTrainOptions {
   bool resume = false;
   int threads = 0;          // sample building and torch threads (0 = all cores)
   int64_t stop_after = 0;   // > 0: stop after this many steps of the current stage (as if killed)
-  int64_t max_samples = 0;  // > 0: train on the first n scenes only (tests, over-fitting)
+  int64_t max_samples = 0;  // > 0: train on n scenes only, evenly spaced over the split (tests, over-fitting)
 };
 
 struct StageReport {

@@ -34,9 +34,12 @@ struct WorldEncoderConfig {
   // false (the released code): no residual connections. At the §4.2 initialisation each layer
   // then shrinks the queries ~100×, so from the second layer on the attention is uniform and every
   // query of a bank leaves the encoder with the same vector: a group's queries differ only by
-  // their RoPE positions until training grows the weights. true adds q ← q + sublayer(q) around
-  // each of the three sublayers, keeping the bank's per-query identity (the tiny preset, which
-  // must learn to tell its agent queries apart in a few hundred steps).
+  // their RoPE positions until training grows the weights. true wraps each of the three sublayers
+  // as a post-norm transformer does, q ← LayerNorm(q + sublayer(q)), keeping the bank's per-query
+  // identity (the tiny preset, which must learn to tell its agent queries apart in a few hundred
+  // steps). The norm matters: a bare residual stack trained from scratch at the tiny preset's
+  // learning rates grew its output to rms ~3·10⁴ against token embeddings of rms ~0.2, and the
+  // LLM's query states no longer told scenes apart.
   bool residual = false;
 };
 

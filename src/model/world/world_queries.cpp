@@ -20,12 +20,19 @@ VisualCrossAttentionImpl::VisualCrossAttentionImpl(int64_t d, const WorldEncoder
     mlp->push_back(two_layer_mlp(d, d, d));
     bottleneck->push_back(two_layer_mlp(d, d / 2, d));
   }
+  if (residual_) {
+    norms = register_module("norms", nn::ModuleList());
+    for (int i = 0; i < 3 * config.layers; ++i) norms->push_back(nn::LayerNorm(nn::LayerNormOptions({d})));
+  }
 }
 
 torch::Tensor VisualCrossAttentionImpl::forward(torch::Tensor q, const torch::Tensor& visual) {
   // torch's MultiheadAttention is sequence-first: [L, B, d].
   const torch::Tensor v = visual.transpose(0, 1);
-  auto apply = [&](const torch::Tensor& q, const torch::Tensor& update) { return residual_ ? q + update : update; };
+  size_t sublayer = 0;
+  auto apply = [&](const torch::Tensor& q, const torch::Tensor& update) {
+    return residual_ ? norms[sublayer++]->as<nn::LayerNorm>()->forward(q + update) : update;
+  };
   for (size_t i = 0; i < attention->size(); ++i) {
     q = apply(q, std::get<0>(attention[i]->as<nn::MultiheadAttention>()->forward(q.transpose(0, 1), v, v, {}, false))
                      .transpose(0, 1));

@@ -14,7 +14,8 @@ namespace sgdrive::world_model {
 
 // §4.2 step 1 (`WmEncoder`): `layers` × [q ← MHA(q, V, V); q ← Linear(d,d) → ReLU → Linear(d,d);
 // q ← Linear(d,d/2) → ReLU → Linear(d/2,d)], with no residual connection and no normalisation
-// anywhere (the released code's block, reproduced exactly; `residual` adds them, see its comment).
+// anywhere (the released code's block, reproduced exactly; `residual` adds both, post-norm, see
+// its comment).
 class VisualCrossAttentionImpl : public torch::nn::Module {
  public:
   VisualCrossAttentionImpl(int64_t width, const WorldEncoderConfig& config);
@@ -22,6 +23,7 @@ class VisualCrossAttentionImpl : public torch::nn::Module {
   torch::Tensor forward(torch::Tensor queries, const torch::Tensor& visual);
 
   torch::nn::ModuleList attention{nullptr}, mlp{nullptr}, bottleneck{nullptr};
+  torch::nn::ModuleList norms{nullptr};  // with `residual`: one LayerNorm per sublayer, in order
 
  private:
   bool residual_ = false;
