@@ -50,7 +50,10 @@ struct DemoAgent {
   std::string name, checkpoint;
 };
 
-void step(int index, const std::string& what) { fmt::print("\n== {}/7 {}\n", index, what); }
+void step(int index, const std::string& what) {
+  fmt::print("\n== {}/7 {}\n", index, what);
+  std::fflush(stdout);  // seen at once through a pipe (tee, CI logs)
+}
 
 std::string eval_path(const std::string& out, const std::string& agent, const std::string& metric) {
   return fmt::format("{}/eval/{}-{}.csv", out, agent, metric);

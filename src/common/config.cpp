@@ -5,16 +5,20 @@
 
 namespace sgdrive {
 
+nlohmann::json parse_json(const std::string& text, const std::string& where) {
+  try {
+    return nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    fail("{}: invalid JSON at byte {}", where, e.byte);
+  }
+}
+
 nlohmann::json read_json_file(const std::string& path) {
   std::ifstream in(path);
   if (!in) fail("{}: cannot open file", path);
   std::stringstream text;
   text << in.rdbuf();
-  try {
-    return nlohmann::json::parse(text.str());
-  } catch (const nlohmann::json::parse_error& e) {
-    fail("{}: invalid JSON at byte {}", path, e.byte);
-  }
+  return parse_json(text.str(), path);
 }
 
 ConfigReader::ConfigReader(nlohmann::json object, std::string where)

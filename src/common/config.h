@@ -17,6 +17,8 @@
 
 namespace sgdrive {
 
+// Parses JSON text; a syntax error names `where` (the file or field it came from).
+nlohmann::json parse_json(const std::string& text, const std::string& where);
 // Reads and parses a JSON file; a missing file or a syntax error names the file.
 nlohmann::json read_json_file(const std::string& path);
 

@@ -221,6 +221,14 @@ std::string checkpoint_config(const std::string& checkpoint_dir) {
   return read_file(required_file(checkpoint_dir, "config.json"));
 }
 
+RunConfigText run_config_text(const std::string& config_path, bool resume, const std::string& run_dir,
+                              const std::string& defaults) {
+  if (!config_path.empty()) return {read_file(config_path), config_path};
+  if (!resume) return {"{}\n", defaults};
+  const std::string checkpoint = latest_checkpoint(run_dir);
+  return {checkpoint_config(checkpoint), checkpoint + "/config.json"};
+}
+
 TrainState load_checkpoint(const std::string& run_dir, torch::nn::Module& model, torch::optim::AdamW& optimizer) {
   const std::string dir = latest_checkpoint(run_dir);
   const std::string state_path = required_file(dir, "state.json");

@@ -40,4 +40,12 @@ void load_model_weights(const std::string& checkpoint_dir, torch::nn::Module& mo
 // config.json of a checkpoint folder.
 std::string checkpoint_config(const std::string& checkpoint_dir);
 
+// A run's configuration and the name its errors go under: the file `config_path` if given, else
+// (on resume) the run's own from its latest checkpoint, else "{}" (every default) under `defaults`.
+struct RunConfigText {
+  std::string json, where;
+};
+RunConfigText run_config_text(const std::string& config_path, bool resume, const std::string& run_dir,
+                              const std::string& defaults);
+
 }  // namespace sgdrive

@@ -24,12 +24,7 @@ void read_config(ConfigReader& reader, EgoMlpRunConfig& config) {
 }
 
 EgoMlpRunConfig parse_ego_mlp_run_config(const std::string& text, const std::string& where) {
-  nlohmann::json json;
-  try {
-    json = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    fail("{}: invalid JSON at byte {}", where, e.byte);
-  }
+  const nlohmann::json json = parse_json(text, where);
   require(json.is_object(), "{}: expected a JSON object", where);
   EgoMlpRunConfig config;
   ConfigReader reader(json, where);
@@ -65,17 +60,8 @@ EgoMlpData load_ego_mlp_data(const Dataset& data, const std::string& split, int 
 }
 
 EgoMlpTrainReport train_ego_mlp(const EgoMlpTrainOptions& options) {
-  // The configuration: the file given, else (on resume) the run's own, else the defaults.
-  std::string config_json = "{}\n";
-  std::string where = "default ego-mlp config";
-  if (!options.config_path.empty()) {
-    config_json = read_file(options.config_path);
-    where = options.config_path;
-  } else if (options.resume) {
-    where = latest_checkpoint(options.out) + "/config.json";
-    config_json = checkpoint_config(latest_checkpoint(options.out));
-  }
-  const EgoMlpRunConfig config = parse_ego_mlp_run_config(config_json, where);
+  const RunConfigText config_text = run_config_text(options.config_path, options.resume, options.out, "default ego-mlp config");
+  const EgoMlpRunConfig config = parse_ego_mlp_run_config(config_text.json, config_text.where);
   // One intra-op thread: the network is too small to gain from more, and on a busy 2-core machine
   // OpenMP's waiting made 2 threads 10× slower per step (138 vs 12 ms, tiny preset).
   torch::set_num_threads(1);
@@ -111,7 +97,7 @@ EgoMlpTrainReport train_ego_mlp(const EgoMlpTrainOptions& options) {
       spdlog::warn("{}: no split '{}' to evaluate on", options.data, options.eval_split);
     }
   }
-  TrainRun run{options.out, config_json, options.resume, "train ego-mlp", options.stop_after};
+  TrainRun run{options.out, config_text.json, options.resume, "train ego-mlp", options.stop_after};
   const TrainSummary summary = train_model(config.train, *model, report.samples, loss, run, evaluate);
   if (evaluate) report.eval_loss = evaluate().begin()->second;
   report.start_step = summary.start_step;

@@ -70,12 +70,7 @@ void read_config(ConfigReader& reader, PlannerRunConfig& config) {
 }
 
 PlannerRunConfig parse_planner_run_config(const std::string& text, const std::string& where) {
-  nlohmann::json json;
-  try {
-    json = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    fail("{}: invalid JSON at byte {}", where, e.byte);
-  }
+  const nlohmann::json json = parse_json(text, where);
   PlannerRunConfig config;
   ConfigReader reader(json, where);
   read_config(reader, config);
@@ -83,17 +78,8 @@ PlannerRunConfig parse_planner_run_config(const std::string& text, const std::st
 }
 
 PlannerTrainReport train_planner(const PlannerTrainOptions& options) {
-  // The configuration: the file given, else (on resume) the run's own, else the defaults.
-  std::string config_json = "{}\n";
-  std::string where = "default planner config";
-  if (!options.config_path.empty()) {
-    config_json = read_file(options.config_path);
-    where = options.config_path;
-  } else if (options.resume) {
-    where = latest_checkpoint(options.out) + "/config.json";
-    config_json = checkpoint_config(latest_checkpoint(options.out));
-  }
-  const PlannerRunConfig config = parse_planner_run_config(config_json, where);
+  const RunConfigText config_text = run_config_text(options.config_path, options.resume, options.out, "default planner config");
+  const PlannerRunConfig config = parse_planner_run_config(config_text.json, config_text.where);
   require(options.threads >= 1, "train planner: threads must be at least 1");
   torch::set_num_threads(options.threads);
 
@@ -120,7 +106,7 @@ PlannerTrainReport train_planner(const PlannerTrainOptions& options) {
       return std::map<std::string, double>{
           {"l1", sampled_l1(model, *eval_cache, config.eval_batch, config.train.seed)}};
     };
-  TrainRun run{options.out, config_json, options.resume, "train planner", options.stop_after};
+  TrainRun run{options.out, config_text.json, options.resume, "train planner", options.stop_after};
   const TrainSummary summary = train_model(config.train, *model, cache.size(), loss, run, evaluate);
 
   PlannerTrainReport report;

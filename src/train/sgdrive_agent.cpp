@@ -95,7 +95,10 @@ std::string world_run_of(const std::string& planner_run) {
 CacheReport cache_query_states(const std::string& world_run, const std::string& data, const std::string& split,
                                const std::string& out, int threads, bool fp16) {
   const auto start = std::chrono::steady_clock::now();
-  torch::set_num_threads(resolve_threads(threads));
+  // Scenes run on parallel threads with one intra-op thread each, as the evaluator plans them
+  // (twice the throughput of batches on 2 intra-op threads), and one at a time, as the agent sees
+  // them: no padding, the very states the agent computes at inference.
+  torch::set_num_threads(1);
   WorldRun world = load_world_run(world_run);
   const Dataset dataset(data);
   QueryCacheWriter writer(out, {fp16, 256});
@@ -104,31 +107,25 @@ CacheReport cache_query_states(const std::string& world_run, const std::string& 
     if (!writer.contains(token)) todo.push_back(token);
   CacheReport report;
   // Samples are built and run in chunks, so memory holds one chunk's images and LiDAR grids.
-  const size_t chunk = 32, batch = 4;
+  const size_t chunk = 32;
   Progress progress("cache " + split, todo.size(), "scenes");
-  torch::NoGradGuard no_grad;
   for (size_t begin = 0; begin < todo.size(); begin += chunk) {
     const size_t end = std::min(todo.size(), begin + chunk);
     std::vector<WorldSample> samples(end - begin);
+    std::vector<world_model::QueryStates> states(samples.size());
     parallel_for(samples.size(), resolve_threads(threads), [&](size_t i) {
+      torch::NoGradGuard no_grad;  // per thread: grad mode is thread-local
       const std::string& token = todo[begin + i];
       samples[i] = build_world_sample(load_world_sample_scene(dataset, token, world.config.features), world.config.features);
+      states[i] = query_states(world, {&samples[i]});
+      progress.advance();
     });
-    for (size_t b = 0; b < samples.size(); b += batch) {
-      std::vector<const WorldSample*> part;
-      for (size_t i = b; i < std::min(samples.size(), b + batch); ++i) part.push_back(&samples[i]);
-      const world_model::QueryStates states = query_states(world, part);
-      for (size_t i = 0; i < part.size(); ++i) {
-        world_model::QueryStates one;
-        for (int g = 0; g < world_model::kQueryGroups; ++g)
-          if (states.groups[size_t(g)].defined()) one.groups[size_t(g)] = states.groups[size_t(g)].narrow(0, int64_t(i), 1);
-        const WorldSample& s = *part[i];
-        writer.add(s.token, one, row_tensor(s.status.data(), kPlannerStatusDim)[0],
-                   row_tensor(s.history.data(), kHistoryDim)[0],
-                   row_tensor(s.future_normalized.data(), int64_t(s.future_normalized.size())).reshape({-1, 3}));
-        ++report.computed;
-        progress.advance();
-      }
+    for (size_t i = 0; i < samples.size(); ++i) {
+      const WorldSample& s = samples[i];
+      writer.add(s.token, states[i], row_tensor(s.status.data(), kPlannerStatusDim)[0],
+                 row_tensor(s.history.data(), kHistoryDim)[0],
+                 row_tensor(s.future_normalized.data(), int64_t(s.future_normalized.size())).reshape({-1, 3}));
+      ++report.computed;
     }
   }
   writer.finish();

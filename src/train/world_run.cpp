@@ -90,12 +90,7 @@ void read_config(ConfigReader& reader, WorldRunConfig& config) {
 }
 
 WorldRunConfig parse_world_run_config(const std::string& text, const std::string& where) {
-  nlohmann::json json;
-  try {
-    json = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    fail("{}: invalid JSON at byte {}", where, e.byte);
-  }
+  const nlohmann::json json = parse_json(text, where);
   require(json.is_object(), "{}: expected a JSON object", where);
   require(!(json.contains("features") && json["features"].is_object() && json["features"].contains("queries")),
           "{}: features.queries comes from the world model config; set the counts there", where);

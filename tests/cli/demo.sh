@@ -7,12 +7,7 @@ sgdrive=$1
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
 source "$(dirname "$0")/mini_world.bash"
 make_mini_world "$sgdrive" 11 "$tmp/mini.sqlite"
-cat > "$tmp/run.json" <<'JSON'
-{"base": "tiny", "features": {"num_frames": 1},
- "stage1a": {"steps": 1, "batch_size": 2, "warmup_steps": 1, "log_interval": 1},
- "stage1b": {"steps": 2, "batch_size": 2, "warmup_steps": 1, "log_interval": 1},
- "stage2": {"train": {"epochs": 2, "warmup_steps": 1, "log_interval": 1}}}
-JSON
+write_short_run_config "$tmp/run.json"
 demo=("$sgdrive" demo --data "$tmp/mini.sqlite" --config "$tmp/run.json" --out "$tmp/demo" --threads 2 --figures 2)
 SGDRIVE_QUIET=1 "${demo[@]}" >"$tmp/log"
 grep -q "report:    $tmp/demo/report.md" "$tmp/log"

@@ -7,11 +7,7 @@ tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
 source "$(dirname "$0")/mini_world.bash"
 make_mini_world "$sgdrive" 7 "$tmp/mini.sqlite"
 # The tiny run config with very short stages and one camera frame.
-cat > "$tmp/run.json" <<'JSON'
-{"base": "tiny", "features": {"num_frames": 1},
- "stage1a": {"steps": 1, "batch_size": 2, "warmup_steps": 1, "log_interval": 1},
- "stage1b": {"steps": 2, "batch_size": 2, "warmup_steps": 1, "log_interval": 1}}
-JSON
+write_short_run_config "$tmp/run.json"
 SGDRIVE_QUIET=1 "$sgdrive" train world --config "$tmp/run.json" --data "$tmp/mini.sqlite" --out "$tmp/run" \
   --max-samples 2 --threads 2 >/dev/null
 token=$("$sgdrive" info --data "$tmp/mini.sqlite" --list train | head -n 1)
