@@ -84,7 +84,7 @@ class SGDriveAgent : public Agent {
 
 std::string world_run_of(const std::string& planner_run) {
   const std::string path = (fs::path(planner_run) / "world.json").string();
-  const nlohmann::json json = nlohmann::json::parse(read_file(path), nullptr, false);
+  const nlohmann::json json = read_json_file(path);
   require(json.is_object() && json.contains("world_run") && json["world_run"].is_string(),
           "{}: expected {{\"world_run\": \"<stage-1 run folder>\"}}", path);
   return json["world_run"].get<std::string>();
@@ -151,7 +151,7 @@ SGDrivePlannerReport train_sgdrive_planner(const SGDrivePlannerOptions& options)
     config_path = (fs::path(options.out) / "stage2.json").string();
     if (!fs::exists(config_path)) {
       const std::string path = (fs::path(options.world_run) / "config.json").string();
-      const nlohmann::json run = nlohmann::json::parse(read_file(path), nullptr, false);
+      const nlohmann::json run = read_json_file(path);
       require(run.is_object() && run.contains("stage2"), "{}: no \"stage2\" section; pass --config", path);
       write_file_atomic(config_path, run["stage2"].dump(2) + "\n");
     }
