@@ -69,9 +69,18 @@ sgdrive_library(sgdrive_text text sgdrive_common PkgConfig::PCRE2 ICU::uc)
 find_package(Torch REQUIRED)
 sgdrive_library(sgdrive_model model sgdrive_text sgdrive_features sgdrive_common ${TORCH_LIBRARIES})
 target_precompile_headers(sgdrive_model PRIVATE ${CMAKE_SOURCE_DIR}/src/model/torch_pch.h)
+# Executables that run libtorch steps use tcmalloc. glibc's malloc maps every block above 32 MB
+# afresh and unmaps it on free, so each step of stage 1b paid its attention scores in page faults
+# (sys time about equal to user time): tcmalloc keeps freed spans for reuse, and a tiny stage-1b
+# step went from 6.6 to 1.1 s on 2 cores. --no-as-needed: nothing calls it by name, it replaces malloc.
+find_library(TCMALLOC_LIBRARY tcmalloc_minimal REQUIRED)
+function(sgdrive_fast_allocator name)
+  target_link_libraries(${name} PRIVATE -Wl,--push-state,--no-as-needed ${TCMALLOC_LIBRARY} -Wl,--pop-state)
+endfunction()
 function(sgdrive_torch_target name)
   target_link_libraries(${name} PRIVATE ${TORCH_LIBRARIES})
   target_precompile_headers(${name} REUSE_FROM sgdrive_model)
+  sgdrive_fast_allocator(${name})
 endfunction()
 
 # Training (optimiser, schedules, checkpoints, the ego-MLP baseline, the world figure of a run): a
@@ -83,6 +92,7 @@ file(GLOB cli_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/cli/*.cpp)
 add_executable(sgdrive ${cli_srcs})
 target_link_libraries(sgdrive PRIVATE sgdrive_world sgdrive_agents sgdrive_report sgdrive_model sgdrive_train
                       CLI11::CLI11)
+sgdrive_fast_allocator(sgdrive)
 
 option(SGDRIVE_TESTS "Build the tests" ON)
 if(SGDRIVE_TESTS)

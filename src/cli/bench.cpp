@@ -34,7 +34,7 @@ void add_bench(CLI::App& app) {
                                       "ms and share of ViT, query encoder, prefill, query extraction, planner "
                                       "context and each DDIM step; token count, sgemm-bound estimate, peak RSS");
   cmd->add_option("--config", plan->config, "SGDrive config: tiny, sgdrive-2b or a JSON file")->capture_default_str();
-  cmd->add_option("--threads", plan->threads, "Intra-op threads (0 = libtorch's default)");
+  cmd->add_option("--threads", plan->threads, "Intra-op threads (0 = one, as the agent runs; OpenBLAS uses every core)");
   cmd->add_option("--repeats", plan->repeats, "Timed frames (the fastest is shown)")->capture_default_str();
   cmd->add_option("--warmup", plan->warmup, "Run one untimed frame first")->capture_default_str();
   cmd->add_option("--tiles-per-frame", plan->tiles_per_frame,

@@ -55,8 +55,11 @@ void step(int index, const std::string& what) {
   std::fflush(stdout);  // seen at once through a pipe (tee, CI logs)
 }
 
+// The evaluation output of an agent: OUT/eval/<agent>.csv, which becomes <agent>-<metric>.csv.
+std::string eval_path(const std::string& out, const std::string& agent) { return out + "/eval/" + agent + ".csv"; }
+
 std::string eval_path(const std::string& out, const std::string& agent, const std::string& metric) {
-  return fmt::format("{}/eval/{}-{}.csv", out, agent, metric);
+  return metric_out_path(eval_path(out, agent), metric);
 }
 
 // The training curves of one run log as a PNG; returns its file name inside OUT/figures.
@@ -70,12 +73,6 @@ std::string plot_run(const std::string& out, const std::string& log, const std::
   options.log_y = log_y;
   write_png(out + "/" + file, plot_lines(read_jsonl_series(log, keys), options));
   return file;
-}
-
-std::string trajectory_json(const Trajectory& t) {
-  std::string s;
-  for (const SE2& p : t.poses) s += fmt::format("{}({:.2f}, {:.2f})", s.empty() ? "" : " ", p.x, p.y);
-  return s;
 }
 
 // Bird's-eye figures of a few test scenes with every learned agent's plan beside the log.
@@ -180,9 +177,8 @@ void run_demo(const DemoRequest& request) {
   step(5, "evaluate every agent on the test split (PDMS and EPDMS)");
   const std::vector<DemoAgent> agents = {{"human", ""},           {"constant_velocity", ""}, {"ego_mlp", mlp.out},
                                          {"pdm_closed", ""},      {"sgdrive", planner.out}};
-  for (const DemoAgent& a : agents)
-    for (const std::string metric : {"pdms", "epdms"})
-      run_evaluate({data, "test", a.name, a.checkpoint, metric, eval_path(out, a.name, metric), request.threads});
+  for (const DemoAgent& a : agents)  // one plan per scene, scored with both metrics
+    run_evaluate({data, "test", a.name, a.checkpoint, {"pdms", "epdms"}, eval_path(out, a.name), request.threads});
 
   step(6, "report");
   write_report(out, data, agents, world_report, request.figures);

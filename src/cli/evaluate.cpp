@@ -4,8 +4,10 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <optional>
 #include <nlohmann/json.hpp>
 
 #include "agents/simple_agents.h"
@@ -59,32 +61,47 @@ std::vector<double> epdms_values(const EpdmsProposal& p) {
           s.lane_keeping, s.history_comfort, s.extended_comfort, p.pdm_score, p.score};
 }
 
-// One scene, NAVSIM's loop (§2): metric cache -> agent -> score. A failing agent or scene makes
-// the row invalid (NAVSIM's valid = False) instead of stopping the whole evaluation.
-SceneRow evaluate_scene(const Dataset& data, const std::string& token, const Agent& agent, bool epdms) {
-  SceneRow row;
-  row.token = token;
-  try {
-    const Scene scene = data.scene(token, agent.sensors());
-    MetricCache cache = build_metric_cache(scene, epdms ? NavsimVersion::v2 : NavsimVersion::v1);
-    add_pdm_closed_reference(scene, cache);  // the metric cache holds PDM-Closed's trajectory (§8)
-    const Trajectory trajectory = plan_scene(agent, scene, cache);
-    if (epdms) {
-      EpdmsResult result = score_proposals_epdms(cache, {trajectory});
-      row.reference_available = result.reference_available;
-      row.epdms = std::move(result.proposals.at(0));
-      row.log_name = scene.metadata.log_name;
-      row.timestamp_us = scene.current().timestamp_us;
-    } else {
-      const PdmResult result = score_proposals(cache, {trajectory});
-      row.values = pdms_values(result.proposals.at(0));
-      row.reference_available = result.reference_available;
-    }
-    row.valid = true;
-  } catch (const Error& e) {
-    row.error = e.what();
+// One metric's score of `trajectory` for `scene`, into `row`.
+void score_scene(const Scene& scene, const MetricCache& cache, const Trajectory& trajectory, bool epdms, SceneRow& row) {
+  if (epdms) {
+    EpdmsResult result = score_proposals_epdms(cache, {trajectory});
+    row.reference_available = result.reference_available;
+    row.epdms = std::move(result.proposals.at(0));
+    row.log_name = scene.metadata.log_name;
+    row.timestamp_us = scene.current().timestamp_us;
+  } else {
+    const PdmResult result = score_proposals(cache, {trajectory});
+    row.values = pdms_values(result.proposals.at(0));
+    row.reference_available = result.reference_available;
   }
-  return row;
+  row.valid = true;
+}
+
+// One scene, NAVSIM's loop (§2): metric cache -> agent -> score, once per metric (`epdms[m]`: v2,
+// else v1.1). The agent plans once when it is not privileged; a privileged one reads each metric's
+// cache. A failing agent or scene makes the row invalid (NAVSIM's valid = False) instead of
+// stopping the whole evaluation.
+std::vector<SceneRow> evaluate_scene(const Dataset& data, const std::string& token, const Agent& agent,
+                                     const std::vector<bool>& epdms) {
+  std::vector<SceneRow> rows(epdms.size());
+  for (SceneRow& row : rows) row.token = token;
+  std::optional<Scene> scene;
+  std::optional<Trajectory> plan;
+  try {
+    scene = data.scene(token, agent.sensors());
+    if (!agent.privileged()) plan = plan_scene(agent, *scene);
+  } catch (const Error& e) {
+    for (SceneRow& row : rows) row.error = e.what();
+    return rows;
+  }
+  for (size_t m = 0; m < rows.size(); ++m) try {
+      MetricCache cache = build_metric_cache(*scene, epdms[m] ? NavsimVersion::v2 : NavsimVersion::v1);
+      add_pdm_closed_reference(*scene, cache);  // the metric cache holds PDM-Closed's trajectory (§8)
+      score_scene(*scene, cache, plan ? *plan : plan_scene(agent, *scene, cache), epdms[m], rows[m]);
+    } catch (const Error& e) {
+      rows[m].error = e.what();
+    }
+  return rows;
 }
 
 // EC couples consecutive frames of a log (§6), so it is filled in once every scene is scored, in
@@ -138,26 +155,19 @@ std::unique_ptr<Agent> make_agent(const std::string& name, const std::string& ch
   return make_simple_agent(name);
 }
 
-void run_evaluate(const EvaluateRequest& request) {
-  require(request.metric == "pdms" || request.metric == "epdms",
-          "--metric '{}': expected 'pdms' (NAVSIM v1.1) or 'epdms' (NAVSIM v2)", request.metric);
-  require(std::filesystem::path(request.out).extension() == ".csv", "--out '{}': must end in .csv", request.out);
-  const bool epdms = request.metric == "epdms";
-  const std::vector<std::string>& columns = epdms ? kEpdmsColumns : kPdmsColumns;
-  const std::unique_ptr<Agent> agent = make_agent(request.agent, request.checkpoint);
-  const Dataset data(request.data);
-  const std::vector<std::string> tokens = data.scene_tokens(request.split);
-  require(!tokens.empty(), "{}: split '{}' has no scenes", request.data, request.split);
+std::string metric_out_path(const std::string& out, const std::string& metric) {
+  std::filesystem::path path(out);
+  return path.replace_filename(path.stem().string() + "-" + metric + ".csv").string();
+}
 
-  std::vector<SceneRow> rows(tokens.size());
-  Progress progress("evaluate " + request.agent, tokens.size(), "scenes");
-  parallel_for(tokens.size(), resolve_threads(request.threads), [&](size_t i) {
-    rows[i] = evaluate_scene(data, tokens[i], *agent, epdms);
-    progress.advance();
-  });
-  progress.finish();
+namespace {
+
+// The CSV and the summary (printed and as JSON) of one metric's rows.
+void write_results(const EvaluateRequest& request, const std::string& metric, std::vector<SceneRow>& rows,
+                   double seconds) {
+  const bool epdms = metric == "epdms";
+  const std::vector<std::string>& columns = epdms ? kEpdmsColumns : kPdmsColumns;
   if (epdms) add_extended_comfort(rows);
-  const double seconds = progress.elapsed_seconds();
 
   // Column means skip invalid rows and NaN cells, as NAVSIM's mean(skipna=True).
   std::vector<double> sums(columns.size(), 0);
@@ -165,7 +175,7 @@ void run_evaluate(const EvaluateRequest& request) {
   int valid = 0, without_reference = 0;
   for (const SceneRow& r : rows) {
     if (!r.valid) {
-      spdlog::warn("scene {} not scored: {}", r.token, r.error);
+      spdlog::warn("scene {} not scored ({}): {}", r.token, metric, r.error);
       continue;
     }
     ++valid;
@@ -179,11 +189,12 @@ void run_evaluate(const EvaluateRequest& request) {
   require(valid > 0, "{}: no scene of split '{}' could be scored (first error: {})", request.data,
           request.split, rows[0].error);
 
+  const std::string out = request.metrics.size() == 1 ? request.out : metric_out_path(request.out, metric);
   nlohmann::json summary = {{"data", request.data},   {"split", request.split}, {"agent", request.agent},
-                            {"metric", request.metric}, {"scenes", rows.size()},  {"valid", valid},
+                            {"metric", metric}, {"scenes", rows.size()},  {"valid", valid},
                             {"seconds", seconds}};
   fmt::print("\n{} on {} '{}' ({}): {} scenes, {} valid ({:.1f} scenes/s)\n", request.agent, request.data,
-             request.split, request.metric, rows.size(), valid, rows.size() / std::max(seconds, 1e-9));
+             request.split, metric, rows.size(), valid, rows.size() / std::max(seconds, 1e-9));
   for (size_t c = 0; c < sums.size(); ++c) {
     if (counts[c] == 0) {
       summary["mean"][columns[c]] = nullptr;
@@ -202,9 +213,39 @@ void run_evaluate(const EvaluateRequest& request) {
     summary["warnings"].push_back(warning);
   }
   summary["scenes_without_reference"] = without_reference;
-  write_file_atomic(request.out, csv(rows, columns));
-  write_file_atomic(summary_path(request.out), summary.dump(2) + "\n");
-  fmt::print("wrote {} and {}\n", request.out, summary_path(request.out));
+  write_file_atomic(out, csv(rows, columns));
+  write_file_atomic(summary_path(out), summary.dump(2) + "\n");
+  fmt::print("wrote {} and {}\n", out, summary_path(out));
+}
+
+}  // namespace
+
+void run_evaluate(const EvaluateRequest& request) {
+  require(!request.metrics.empty(), "--metric: name at least one of pdms, epdms");
+  std::vector<bool> epdms;
+  for (const std::string& metric : request.metrics) {
+    require(metric == "pdms" || metric == "epdms",
+            "--metric '{}': expected 'pdms' (NAVSIM v1.1) or 'epdms' (NAVSIM v2)", metric);
+    require(std::count(request.metrics.begin(), request.metrics.end(), metric) == 1, "--metric '{}' is named twice",
+            metric);
+    epdms.push_back(metric == "epdms");
+  }
+  require(std::filesystem::path(request.out).extension() == ".csv", "--out '{}': must end in .csv", request.out);
+  const std::unique_ptr<Agent> agent = make_agent(request.agent, request.checkpoint);
+  const Dataset data(request.data);
+  const std::vector<std::string> tokens = data.scene_tokens(request.split);
+  require(!tokens.empty(), "{}: split '{}' has no scenes", request.data, request.split);
+
+  std::vector<std::vector<SceneRow>> rows(request.metrics.size(), std::vector<SceneRow>(tokens.size()));
+  Progress progress("evaluate " + request.agent, tokens.size(), "scenes");
+  parallel_for(tokens.size(), resolve_threads(request.threads), [&](size_t i) {
+    std::vector<SceneRow> scene_rows = evaluate_scene(data, tokens[i], *agent, epdms);
+    for (size_t m = 0; m < scene_rows.size(); ++m) rows[m][i] = std::move(scene_rows[m]);
+    progress.advance();
+  });
+  progress.finish();
+  for (size_t m = 0; m < rows.size(); ++m)
+    write_results(request, request.metrics[m], rows[m], progress.elapsed_seconds());
 }
 
 void add_evaluate(CLI::App& app) {
@@ -215,8 +256,14 @@ void add_evaluate(CLI::App& app) {
   cmd->add_option("--split", request->split, "Split to evaluate")->capture_default_str();
   cmd->add_option("--agent", request->agent, "human | pdm_closed | constant_velocity | ego_mlp | sgdrive")->required();
   cmd->add_option("--checkpoint", request->checkpoint, "Run folder of a learned agent (ego_mlp: its run; sgdrive: the planner run)");
-  cmd->add_option("--metric", request->metric, "pdms (NAVSIM v1.1) | epdms (NAVSIM v2)")->capture_default_str();
-  cmd->add_option("--out", request->out, "Per-scene CSV (the summary goes to the .json beside it)")->required();
+  cmd->add_option("--metric", request->metrics,
+                  "pdms (NAVSIM v1.1) | epdms (NAVSIM v2) | pdms,epdms (the agent plans once, both are scored)")
+      ->delimiter(',')
+      ->capture_default_str();
+  cmd->add_option("--out", request->out,
+                  "Per-scene CSV (the summary goes to the .json beside it); with two metrics, OUT-pdms.csv and "
+                  "OUT-epdms.csv")
+      ->required();
   cmd->add_option("--threads", request->threads, "Worker threads (0 = all cores)")
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();

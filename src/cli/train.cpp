@@ -75,7 +75,7 @@ void add_train_world(CLI::App& train) {
   cmd->add_option("--eval-split", options->eval_split, "Split for the world-head evaluation after training")
       ->capture_default_str();
   cmd->add_flag("--resume", options->resume, "Continue the run in --out where it stopped");
-  cmd->add_option("--threads", options->threads, "Sample building and torch threads (0 = all cores)")
+  cmd->add_option("--threads", options->threads, "Sample building threads (0 = all cores)")
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();
   cmd->add_option("--max-samples", options->max_samples, "Train (and evaluate) on N scenes only, evenly spaced over the split (0 = all)")
@@ -114,7 +114,7 @@ void add_train_planner(CLI::App& train) {
   cmd->add_option("--eval-split", options->eval_split, "Split for the validation L1 (cached too)")->capture_default_str();
   cmd->add_flag("--resume", options->resume, "Continue the caching and the run in --out where they stopped");
   cmd->add_flag("--fp16", options->fp16, "Store the cached query states as f16 (half the disk)");
-  cmd->add_option("--threads", options->threads, "Threads (0 = all cores)")->check(CLI::Range(0, 1024))->capture_default_str();
+  cmd->add_option("--threads", options->threads, "Query caching threads (0 = all cores)")->check(CLI::Range(0, 1024))->capture_default_str();
   cmd->add_option("--stop-after", options->stop_after, "Stop after N planner steps, as if killed (for tests)")
       ->check(CLI::Range(int64_t(0), int64_t(1) << 40));
   cmd->callback([options] { run_train_planner(*options); });

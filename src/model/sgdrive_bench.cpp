@@ -8,6 +8,7 @@
 #include "common/presets.h"
 #include "common/rng.h"
 #include "model/planner/sgdrive_planner.h"
+#include "model/torch_threads.h"
 #include "model/vlm/bench.h"
 #include "model/vlm/image_preprocess.h"
 #include "model/vlm/internvl.h"
@@ -269,6 +270,7 @@ int run_plan_bench(const PlanBenchOptions& o) {
   require(o.tiles_per_frame >= 0, "--tiles-per-frame must be at least 0 (0 = the config's tiling)");
   const InferenceConfig c = load_inference_config(o.config);
   if (o.threads > 0) torch::set_num_threads(o.threads);
+  else use_one_intra_op_thread();
   torch::NoGradGuard no_grad;
   const FrameInputs in = make_inputs(c, o);
   const int64_t tokens = in.input_ids.size(1), image = in.tiles * c.vlm.tokens_per_tile();

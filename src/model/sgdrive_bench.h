@@ -11,7 +11,7 @@ namespace sgdrive {
 
 struct PlanBenchOptions {
   std::string config = "tiny";  // configs/sgdrive preset (tiny, sgdrive-2b) or a JSON file
-  int threads = 0;              // 0: libtorch's default
+  int threads = 0;              // intra-op threads; 0: one, as the agent runs (model/torch_threads.h)
   int repeats = 1;              // timed frames after the warm-up; the fastest frame is shown
   bool warmup = true;           // one untimed frame first (thread pool, allocator, caches)
   int tiles_per_frame = 0;      // 0: the config's tiling of a 1920×1080 NAVSIM frame (§2.1)

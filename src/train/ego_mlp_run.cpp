@@ -11,6 +11,7 @@
 #include "common/error.h"
 #include "common/parallel.h"
 #include "common/progress.h"
+#include "model/torch_threads.h"
 #include "train/checkpoint.h"
 #include "train/ego_mlp_agent.h"
 #include "train/trainer.h"
@@ -62,9 +63,7 @@ EgoMlpData load_ego_mlp_data(const Dataset& data, const std::string& split, int 
 EgoMlpTrainReport train_ego_mlp(const EgoMlpTrainOptions& options) {
   const RunConfigText config_text = run_config_text(options.config_path, options.resume, options.out, "default ego-mlp config");
   const EgoMlpRunConfig config = parse_ego_mlp_run_config(config_text.json, config_text.where);
-  // One intra-op thread: the network is too small to gain from more, and on a busy 2-core machine
-  // OpenMP's waiting made 2 threads 10× slower per step (138 vs 12 ms, tiny preset).
-  torch::set_num_threads(1);
+  use_one_intra_op_thread();
 
   EgoMlpTrainReport report;
   const auto load_start = std::chrono::steady_clock::now();

@@ -7,6 +7,7 @@
 #include "common/error.h"
 #include "features/ego_inputs.h"
 #include "model/planner/sgdrive_planner.h"
+#include "model/torch_threads.h"
 #include "train/checkpoint.h"
 #include "train/query_cache.h"
 #include "train/trainer.h"
@@ -80,8 +81,7 @@ PlannerRunConfig parse_planner_run_config(const std::string& text, const std::st
 PlannerTrainReport train_planner(const PlannerTrainOptions& options) {
   const RunConfigText config_text = run_config_text(options.config_path, options.resume, options.out, "default planner config");
   const PlannerRunConfig config = parse_planner_run_config(config_text.json, config_text.where);
-  require(options.threads >= 1, "train planner: threads must be at least 1");
-  torch::set_num_threads(options.threads);
+  use_one_intra_op_thread();
 
   const QueryCache cache(options.cache);
   check_cache_fits(cache, config.planner);

@@ -46,7 +46,6 @@ struct PlannerTrainOptions {
   std::string out;          // RUN/
   std::string config_path;  // PlannerRunConfig JSON; empty: defaults (or the run's, on resume)
   bool resume = false;
-  int threads = 1;          // torch intra-op threads
   int64_t stop_after = 0;   // > 0: stop after this many steps (with a checkpoint), as if killed
 };
 

@@ -13,6 +13,7 @@
 #include "common/rng.h"
 #include "features/ego_inputs.h"
 #include "model/planner/sgdrive_planner.h"
+#include "model/torch_threads.h"
 #include "train/checkpoint.h"
 #include "train/query_cache.h"
 #include "train/world_run.h"
@@ -95,10 +96,9 @@ std::string world_run_of(const std::string& planner_run) {
 CacheReport cache_query_states(const std::string& world_run, const std::string& data, const std::string& split,
                                const std::string& out, int threads, bool fp16) {
   const auto start = std::chrono::steady_clock::now();
-  // Scenes run on parallel threads with one intra-op thread each, as the evaluator plans them
-  // (twice the throughput of batches on 2 intra-op threads), and one at a time, as the agent sees
-  // them: no padding, the very states the agent computes at inference.
-  torch::set_num_threads(1);
+  // Scenes run on parallel threads, as the evaluator plans them (twice the throughput of batches),
+  // and one at a time, as the agent sees them: no padding, the very states of inference.
+  use_one_intra_op_thread();
   WorldRun world = load_world_run(world_run);
   const Dataset dataset(data);
   QueryCacheWriter writer(out, {fp16, 256});
@@ -173,15 +173,13 @@ SGDrivePlannerReport train_sgdrive_planner(const SGDrivePlannerOptions& options)
   train.out = options.out;
   train.config_path = config_path;
   train.resume = options.resume && has_checkpoint(options.out);  // a run killed while caching starts fresh
-  train.threads = resolve_threads(options.threads);
   train.stop_after = options.stop_after;
   report.planner = train_planner(train);
   return report;
 }
 
 std::unique_ptr<Agent> load_sgdrive_agent(const std::string& planner_run) {
-  // The evaluator plans scenes on parallel threads; one intra-op thread each avoids oversubscription.
-  torch::set_num_threads(1);
+  use_one_intra_op_thread();  // the evaluator plans scenes on parallel threads
   WorldRun world = load_world_run(world_run_of(planner_run));
   const std::string checkpoint = latest_checkpoint(planner_run);
   const PlannerRunConfig config = parse_planner_run_config(checkpoint_config(checkpoint), checkpoint + "/config.json");

@@ -11,6 +11,7 @@
 #include "common/parallel.h"
 #include "common/presets.h"
 #include "common/progress.h"
+#include "model/torch_threads.h"
 #include "model/vlm/safetensors.h"
 #include "model/vlm/weights.h"
 #include "train/checkpoint.h"
@@ -184,7 +185,7 @@ WorldTrainReport train_world(const WorldTrainOptions& options) {
   fs::create_directories(options.out);
   if (!fs::exists(run_config_path)) write_file_atomic(run_config_path, config_json);
 
-  torch::set_num_threads(resolve_threads(options.threads));
+  use_one_intra_op_thread();
   WorldTrainReport report;
   const auto load_start = std::chrono::steady_clock::now();
   const Dataset dataset(options.data);

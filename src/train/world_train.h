@@ -20,7 +20,7 @@ struct WorldTrainOptions {
   std::string split = "train";
   std::string eval_split = "test";  // the world-head evaluation after stage 1b, when the data set has it
   bool resume = false;
-  int threads = 0;          // sample building and torch threads (0 = all cores)
+  int threads = 0;          // sample building threads (0 = all cores)
   int64_t stop_after = 0;   // > 0: stop after this many steps of the current stage (as if killed)
   int64_t max_samples = 0;  // > 0: train on n scenes only, evenly spaced over the split (tests, over-fitting)
 };

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # sgdrive evaluate end to end on a tiny generated world, PDMS and EPDMS: NAVSIM's CSV columns, one
 # row per scene in token order, identical with 1 and 2 threads, the JSON summary beside it, EPDMS's
-# empty EC cells, PDM-Closed as a privileged agent, and clear errors.
+# empty EC cells, PDM-Closed as a privileged agent, both metrics in one run, and clear errors.
 set -eu
 sgdrive=$1
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
@@ -44,6 +44,18 @@ awk -F, 'NR > 1 && $11 == "" { empty++; if ($12 != $13) bad = 1 }
          END { exit bad || empty == 0 || filled == 0 }' "$tmp/human-epdms-1.csv"
 # The summary's EC mean skips the empty cells: it is not null when some cells are filled.
 grep -q '"two_frame_extended_comfort": [0-9]' "$tmp/human-epdms-1.json"
+# Both metrics in one run (the agent plans each scene once): the same CSVs as the separate runs,
+# named OUT-pdms.csv and OUT-epdms.csv; a privileged agent too (it plans on each metric's cache).
+for agent in constant_velocity pdm_closed; do
+  "$sgdrive" evaluate --data "$tmp/mini.sqlite" --split $split --agent $agent --metric pdms,epdms --out "$tmp/both-$agent.csv" >/dev/null
+  cmp "$tmp/both-$agent-pdms.csv" "$tmp/$agent-pdms-1.csv"
+  cmp "$tmp/both-$agent-epdms.csv" "$tmp/$agent-epdms-1.csv"
+  grep -q '"metric": "epdms"' "$tmp/both-$agent-epdms.json"
+done
+if "$sgdrive" evaluate --data "$tmp/mini.sqlite" --split $split --agent human --metric pdms,pdms --out "$tmp/x.csv" 2>"$tmp/err"; then
+  echo "a metric named twice accepted"; exit 1
+fi
+grep -q "named twice" "$tmp/err"
 if "$sgdrive" evaluate --data "$tmp/mini.sqlite" --split $split --agent nobody --out "$tmp/x.csv" 2>"$tmp/err"; then
   echo "unknown agent accepted"; exit 1
 fi
