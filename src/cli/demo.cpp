@@ -89,8 +89,11 @@ std::vector<std::string> scene_figures(const std::string& out, const Dataset& da
     SensorRequest sensors{{"cam_f0"}, false, {0, 1, 2, 3}};
     const Scene scene = data.scene(token, sensors);
     std::vector<BevTrajectory> extra;
-    for (size_t k = 0; k < planners.size(); ++k)
-      extra.push_back({plan_scene(*planners[k], scene), planners[k]->name(), colours[k % colours.size()]});
+    for (size_t k = 0; k < planners.size(); ++k) try {
+        extra.push_back({plan_scene(*planners[k], scene), planners[k]->name(), colours[k % colours.size()]});
+      } catch (const Error& e) {  // a text answer without a trajectory: the figure goes without it
+        spdlog::warn("figure of scene {}: no {} plan: {}", token, planners[k]->name(), e.what());
+      }
     files.push_back("figures/scene-" + token + ".png");
     write_png(out + "/" + files.back(), render_scene_figure(scene, {}, extra));
   }
@@ -175,8 +178,8 @@ void run_demo(const DemoRequest& request) {
              planner_report.planner.final_loss, planner_report.planner.eval_l1);
 
   step(5, "evaluate every agent on the test split (PDMS and EPDMS)");
-  const std::vector<DemoAgent> agents = {{"human", ""},           {"constant_velocity", ""}, {"ego_mlp", mlp.out},
-                                         {"pdm_closed", ""},      {"sgdrive", planner.out}};
+  const std::vector<DemoAgent> agents = {{"human", ""},         {"constant_velocity", ""}, {"ego_mlp", mlp.out},
+                                         {"pdm_closed", ""},    {"sgdrive", planner.out},  {"sgdrive_text", world.out}};
   for (const DemoAgent& a : agents)  // one plan per scene, scored with both metrics
     run_evaluate({data, "test", a.name, a.checkpoint, {"pdms", "epdms"}, eval_path(out, a.name), request.threads});
 

@@ -151,6 +151,10 @@ std::unique_ptr<Agent> make_agent(const std::string& name, const std::string& ch
     require(!checkpoint.empty(), "--agent sgdrive needs --checkpoint RUN2 (from `sgdrive train planner`)");
     return load_sgdrive_agent(checkpoint);
   }
+  if (name == "sgdrive_text") {
+    require(!checkpoint.empty(), "--agent sgdrive_text needs --checkpoint RUN (from `sgdrive train world`)");
+    return load_sgdrive_text_agent(checkpoint);
+  }
   require(checkpoint.empty(), "--checkpoint: agent '{}' has no checkpoint", name);
   return make_simple_agent(name);
 }
@@ -186,8 +190,11 @@ void write_results(const EvaluateRequest& request, const std::string& metric, st
         ++counts[c];
       }
   }
-  require(valid > 0, "{}: no scene of split '{}' could be scored (first error: {})", request.data,
-          request.split, rows[0].error);
+  // An agent that fails everywhere (a text planner that never writes a trajectory) is a result,
+  // not a crash: the means stay empty and the warning says why.
+  if (valid == 0)
+    spdlog::warn("{}: no scene of split '{}' could be scored with {} (first error: {})", request.data, request.split,
+                 metric, rows[0].error);
 
   const std::string out = request.metrics.size() == 1 ? request.out : metric_out_path(request.out, metric);
   nlohmann::json summary = {{"data", request.data},   {"split", request.split}, {"agent", request.agent},
@@ -254,8 +261,8 @@ void add_evaluate(CLI::App& app) {
                                                  "columns and a summary JSON beside it");
   cmd->add_option("--data", request->data, "Data set file")->required();
   cmd->add_option("--split", request->split, "Split to evaluate")->capture_default_str();
-  cmd->add_option("--agent", request->agent, "human | pdm_closed | constant_velocity | ego_mlp | sgdrive")->required();
-  cmd->add_option("--checkpoint", request->checkpoint, "Run folder of a learned agent (ego_mlp: its run; sgdrive: the planner run)");
+  cmd->add_option("--agent", request->agent, "human | pdm_closed | constant_velocity | ego_mlp | sgdrive | sgdrive_text (the stage-1 model's text trajectory)")->required();
+  cmd->add_option("--checkpoint", request->checkpoint, "Run folder of a learned agent (ego_mlp: its run; sgdrive: the planner run; sgdrive_text: the stage-1 run)");
   cmd->add_option("--metric", request->metrics,
                   "pdms (NAVSIM v1.1) | epdms (NAVSIM v2) | pdms,epdms (the agent plans once, both are scored)")
       ->delimiter(',')

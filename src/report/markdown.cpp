@@ -49,6 +49,7 @@ std::string table_row(const std::vector<std::string>& cells) {
 struct Summary {
   std::string metric;
   nlohmann::json mean;
+  int64_t scenes = 0, valid = 0;  // the evaluator's counts; equal when every scene was scored
 };
 
 Summary read_summary(const std::string& path) {
@@ -57,7 +58,14 @@ Summary read_summary(const std::string& path) {
   require(json.contains("metric") && json["metric"].is_string(), "{}: no string field 'metric'", path);
   for (const auto& [column, value] : json["mean"].items())
     require(value.is_null() || value.is_number(), "{}: field 'mean.{}' is not a number", path, column);
-  return {json["metric"].get<std::string>(), json["mean"]};
+  auto count = [&](const char* field, int64_t absent) {
+    if (!json.contains(field)) return absent;
+    require(json[field].is_number_integer() && json[field].get<int64_t>() >= 0, "{}: field '{}' is not a count", path,
+            field);
+    return json[field].get<int64_t>();
+  };
+  const int64_t scenes = count("scenes", 0);
+  return {json["metric"].get<std::string>(), json["mean"], scenes, count("valid", scenes)};
 }
 
 // The columns any summary has: the known ones in kScoreColumns order, then the rest sorted.
@@ -111,7 +119,12 @@ std::string score_table(const std::vector<ScoreEntry>& entries, double scale, in
   for (const std::string& c : columns) header.push_back(column_name(c, metric));
   std::vector<std::vector<std::string>> rows;
   for (size_t i = 0; i < entries.size(); ++i) {
-    std::vector<std::string> row{entries[i].agent};
+    // Means skip the scenes an agent failed on (NAVSIM's valid = False): the name says how many.
+    const Summary& summary = summaries[i];
+    std::vector<std::string> row{summary.valid < summary.scenes
+                                     ? fmt::format("{} ({} of {} scenes scored)", entries[i].agent, summary.valid,
+                                                   summary.scenes)
+                                     : entries[i].agent};
     for (const std::string& c : columns) {
       const nlohmann::json& mean = summaries[i].mean;
       bool has = mean.contains(c) && mean[c].is_number();

@@ -26,13 +26,6 @@ constexpr const char* kStateFormat = "sgdrive-train-state";
 constexpr int kStateVersion = 1;
 
 // Module tensors (parameters, then buffers) by their module path.
-std::map<std::string, torch::Tensor> named_tensors(const torch::nn::Module& model) {
-  std::map<std::string, torch::Tensor> out;
-  for (const auto& p : model.named_parameters()) out[p.key()] = p.value();
-  for (const auto& b : model.named_buffers()) out[b.key()] = b.value();
-  return out;
-}
-
 // libtorch keys an optimizer's per-parameter state by the parameter's TensorImpl address
 // (torch/csrc/api/src/optim/adamw.cpp); mapping it back to the module path gives stable names.
 std::string state_key(const torch::Tensor& p) { return c10::guts::to_string(p.unsafeGetTensorImpl()); }
@@ -162,9 +155,29 @@ std::string step_folder(int64_t step) { return fmt::format("step-{:08d}", step);
 
 }  // namespace
 
+std::map<std::string, torch::Tensor> named_tensors(const torch::nn::Module& model) {
+  std::map<std::string, torch::Tensor> out;
+  for (const auto& p : model.named_parameters()) out[p.key()] = p.value();
+  for (const auto& b : model.named_buffers()) out[b.key()] = b.value();
+  return out;
+}
+
+void read_tensors_into(const std::string& path, const std::map<std::string, torch::Tensor>& targets) {
+  const vlm::SafetensorsFile file(path);
+  for (const auto& [name, entry] : file.entries())
+    require(targets.count(name), "{}: tensor '{}' is not in the model", path, name);
+  torch::NoGradGuard no_grad;
+  for (const auto& [name, t] : targets) {
+    require(file.entries().count(name), "{}: missing tensor '{}'", path, name);
+    const torch::Tensor value = file.read(name, t.scalar_type());
+    require(value.sizes() == t.sizes(), "{}: tensor '{}' has the wrong shape", path, name);
+    t.copy_(value);
+  }
+}
+
 std::string save_checkpoint(const std::string& run_dir, const torch::nn::Module& model,
                             const torch::optim::AdamW& optimizer, const TrainState& state,
-                            const std::string& config_json) {
+                            const std::string& config_json, const std::map<std::string, torch::Tensor>* average) {
   const fs::path run(run_dir);
   const fs::path final_dir = run / step_folder(state.step);
   const fs::path temp_dir = run / fmt::format(".{}.tmp-{}", step_folder(state.step), ::getpid());
@@ -173,6 +186,7 @@ std::string save_checkpoint(const std::string& run_dir, const torch::nn::Module&
   TensorMap weights;
   for (const auto& [name, t] : named_tensors(model)) weights[name] = t.detach();
   vlm::write_safetensors((temp_dir / "model.safetensors").string(), weights, {{"format", "pt"}});
+  if (average) vlm::write_safetensors((temp_dir / kAverageFile).string(), *average, {{"format", "pt"}});
   Metadata metadata{{"format", "pt"}};
   const TensorMap moments = optimizer_tensors(model, optimizer, metadata);
   vlm::write_safetensors((temp_dir / "optimizer.safetensors").string(), moments, metadata);
@@ -203,18 +217,8 @@ std::string latest_checkpoint(const std::string& run_dir) {
 }
 
 void load_model_weights(const std::string& checkpoint_dir, torch::nn::Module& model) {
-  const std::string path = required_file(checkpoint_dir, "model.safetensors");
-  const vlm::SafetensorsFile file(path);
-  const std::map<std::string, torch::Tensor> tensors = named_tensors(model);
-  for (const auto& [name, entry] : file.entries())
-    require(tensors.count(name), "{}: tensor '{}' is not in the model", path, name);
-  torch::NoGradGuard no_grad;
-  for (const auto& [name, t] : tensors) {
-    require(file.entries().count(name), "{}: missing tensor '{}'", path, name);
-    const torch::Tensor value = file.read(name, t.scalar_type());
-    require(value.sizes() == t.sizes(), "{}: tensor '{}' has the wrong shape", path, name);
-    t.copy_(value);
-  }
+  const bool averaged = fs::is_regular_file(fs::path(checkpoint_dir) / kAverageFile);
+  read_tensors_into(required_file(checkpoint_dir, averaged ? kAverageFile : "model.safetensors"), named_tensors(model));
 }
 
 std::string checkpoint_config(const std::string& checkpoint_dir) {
@@ -233,7 +237,7 @@ TrainState load_checkpoint(const std::string& run_dir, torch::nn::Module& model,
   const std::string dir = latest_checkpoint(run_dir);
   const std::string state_path = required_file(dir, "state.json");
   const std::string optimizer_path = required_file(dir, "optimizer.safetensors");
-  load_model_weights(dir, model);
+  read_tensors_into(required_file(dir, "model.safetensors"), named_tensors(model));
   restore_optimizer(optimizer_path, model, optimizer);
   return read_state(state_path);
 }

@@ -5,6 +5,7 @@
 //                          optimizer.<param>.step = the parameter's update count
 //   state.json             step, samples consumed from the data order, torch's CPU generator
 //   config.json            the run's configuration, verbatim
+//   ema.safetensors        the weight average (train.ema_decay > 0), same names as model.safetensors
 // The folder is written under a temporary name and renamed; RUN/latest (written atomically, last)
 // names the newest complete one, so a killed run leaves the previous checkpoint intact.
 #pragma once
@@ -12,6 +13,7 @@
 #include <torch/torch.h>
 
 #include <cstdint>
+#include <map>
 #include <string>
 
 namespace sgdrive {
@@ -21,10 +23,14 @@ struct TrainState {
   int64_t samples_seen = 0;  // position in the DataOrder stream
 };
 
-// Writes RUN/step-<N>/, points RUN/latest at it and removes older step folders. Returns the folder.
+inline constexpr const char* kAverageFile = "ema.safetensors";
+
+// Writes RUN/step-<N>/ (with `average` as ema.safetensors when given), points RUN/latest at it and
+// removes older step folders. Returns the folder.
 std::string save_checkpoint(const std::string& run_dir, const torch::nn::Module& model,
                             const torch::optim::AdamW& optimizer, const TrainState& state,
-                            const std::string& config_json);
+                            const std::string& config_json,
+                            const std::map<std::string, torch::Tensor>* average = nullptr);
 
 // The folder RUN/latest names; an Error when the run has none or it is missing.
 std::string latest_checkpoint(const std::string& run_dir);
@@ -34,8 +40,15 @@ bool has_checkpoint(const std::string& run_dir);
 // file, tensor or field (and any tensor the model does not have) is an Error naming it.
 TrainState load_checkpoint(const std::string& run_dir, torch::nn::Module& model, torch::optim::AdamW& optimizer);
 
-// Weights only (inference), from a checkpoint folder.
+// The weights inference runs, from a checkpoint folder: the average when the run kept one, else
+// the trained weights.
 void load_model_weights(const std::string& checkpoint_dir, torch::nn::Module& model);
+
+// Every parameter and buffer of `model` by module path (e.g. mlp.0.weight).
+std::map<std::string, torch::Tensor> named_tensors(const torch::nn::Module& model);
+// Fills `targets` from a safetensors file: each must be there with its shape, and the file may
+// hold nothing else (an Error naming the file and tensor otherwise).
+void read_tensors_into(const std::string& path, const std::map<std::string, torch::Tensor>& targets);
 
 // config.json of a checkpoint folder.
 std::string checkpoint_config(const std::string& checkpoint_dir);

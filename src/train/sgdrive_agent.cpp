@@ -12,6 +12,7 @@
 #include "common/progress.h"
 #include "common/rng.h"
 #include "features/ego_inputs.h"
+#include "features/prompt.h"
 #include "model/planner/sgdrive_planner.h"
 #include "model/torch_threads.h"
 #include "train/checkpoint.h"
@@ -55,18 +56,20 @@ Scene history_scene(const AgentInput& input) {
   return scene;
 }
 
+// The camera frames the stage-1 features read: the last num_frames history frames.
+SensorRequest world_sensors(const FeatureConfig& f) {
+  SensorRequest request{{f.camera}, false, {}};
+  for (int k = Scene::kNumHistoryFrames - f.num_frames; k < Scene::kNumHistoryFrames; ++k) request.frames.push_back(k);
+  return request;
+}
+
 class SGDriveAgent : public Agent {
  public:
   SGDriveAgent(WorldRun world, planner::SGDrivePlanner planner) : world_(std::move(world)), planner_(std::move(planner)) {
     planner_->eval();
   }
   std::string name() const override { return "sgdrive"; }
-  SensorRequest sensors() const override {
-    const FeatureConfig& f = world_.config.features;
-    SensorRequest request{{f.camera}, false, {}};
-    for (int k = Scene::kNumHistoryFrames - f.num_frames; k < Scene::kNumHistoryFrames; ++k) request.frames.push_back(k);
-    return request;
-  }
+  SensorRequest sensors() const override { return world_sensors(world_.config.features); }
   Trajectory plan(const AgentInput& input) const override {
     torch::NoGradGuard no_grad;
     const WorldSample sample = world_inputs(history_scene(input), world_.config.features);
@@ -81,6 +84,41 @@ class SGDriveAgent : public Agent {
  private:
   mutable WorldRun world_;
   mutable planner::SGDrivePlanner planner_;
+};
+
+// §2.5 / Table 3: the trajectory the stage-1 model writes as its answer, parsed from the text. The
+// prompt is the one stage 1b trained on, up to the assistant header; decoding is greedy.
+class SGDriveTextAgent : public Agent {
+ public:
+  explicit SGDriveTextAgent(WorldRun world) : world_(std::move(world)) {
+    const std::optional<int32_t> end = world_.tokenizer.token_to_id("<|im_end|>");
+    require(end.has_value(), "the stage-1 tokenizer has no <|im_end|>");
+    stop_ids_ = {*end};
+    // No answer longer than the widest well-formed one (every number 7 characters wide) can
+    // parse, so decoding stops there: an untrained model would otherwise ramble to any limit.
+    Trajectory widest;
+    widest.poses.assign(8, SE2(-999.99, -999.99, -9.99));  // §2.6: the 8 poses the parser expects
+    max_answer_tokens_ = int(world_.tokenizer.encode(trajectory_answer(widest) + "<|im_end|>").size());
+  }
+  std::string name() const override { return "sgdrive_text"; }
+  SensorRequest sensors() const override { return world_sensors(world_.config.features); }
+  Trajectory plan(const AgentInput& input) const override {
+    torch::NoGradGuard no_grad;
+    const WorldSample sample = world_inputs(history_scene(input), world_.config.features);
+    const world_model::BatchFormat format = batch_format(world_.config, world_.tokenizer, true);
+    const WorldExample example = world_model::trajectory_example(sample, format);  // no answer: ends at the header
+    const WorldBatch prompt = world_model::make_world_batch({&example}, format, false);
+    const std::vector<int64_t> tokens = world_model::generate_answer(*world_.model, prompt, max_answer_tokens_, stop_ids_);
+    const std::string text = world_.tokenizer.decode(std::vector<int32_t>(tokens.begin(), tokens.end()), true);
+    const ParsedTrajectory parsed = parse_trajectory_answer(text);
+    require(parsed.ok, "scene {}: the generated answer holds no trajectory ({}): '{}'", input.token, parsed.error, text);
+    return parsed.trajectory;
+  }
+
+ private:
+  mutable WorldRun world_;
+  std::vector<int64_t> stop_ids_;
+  int max_answer_tokens_ = 0;
 };
 
 std::string world_run_of(const std::string& planner_run) {
@@ -186,6 +224,11 @@ std::unique_ptr<Agent> load_sgdrive_agent(const std::string& planner_run) {
   planner::SGDrivePlanner planner(config.planner);
   load_model_weights(checkpoint, *planner);
   return std::make_unique<SGDriveAgent>(std::move(world), std::move(planner));
+}
+
+std::unique_ptr<Agent> load_sgdrive_text_agent(const std::string& world_run) {
+  use_one_intra_op_thread();  // the evaluator plans scenes on parallel threads
+  return std::make_unique<SGDriveTextAgent>(load_world_run(world_run));
 }
 
 }  // namespace sgdrive

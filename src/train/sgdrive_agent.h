@@ -4,6 +4,7 @@
 //   sgdrive train planner --world RUN --data D --out RUN2   →  train_sgdrive_planner
 //     RUN2/world.json (the stage-1 run), RUN2/cache-<split>/, then the planner run itself
 //   sgdrive evaluate --agent sgdrive --checkpoint RUN2      →  load_sgdrive_agent(RUN2)
+//   sgdrive evaluate --agent sgdrive_text --checkpoint RUN  →  load_sgdrive_text_agent(RUN)
 #pragma once
 
 #include <memory>
@@ -49,5 +50,10 @@ SGDrivePlannerReport train_sgdrive_planner(const SGDrivePlannerOptions& options)
 // tiles → ViT → projector → prompt with queries → one prefill → query states → DDIM — with the
 // sampling noise seeded by the scene token, so a scene always gets the same trajectory.
 std::unique_ptr<Agent> load_sgdrive_agent(const std::string& planner_run);
+
+// The stage-1 model's own text trajectory (the paper's Table 3 setting): per scene the prompt of
+// §2.5 with its queries, one prefill, greedy decoding of the answer, and its "[PT, (x, y, ψ), …]"
+// parsed. An answer without 8 parseable poses is an Error (the evaluator's row turns invalid).
+std::unique_ptr<Agent> load_sgdrive_text_agent(const std::string& world_run);
 
 }  // namespace sgdrive

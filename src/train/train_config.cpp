@@ -24,6 +24,7 @@ void read_config(ConfigReader& reader, TrainConfig& c) {
           reader.where(), c.schedule);
   reader.get<int64_t>("warmup_steps", c.warmup_steps, 0, kMaxSteps);
   reader.get("grad_clip_norm", c.grad_clip_norm, 0.0, 1e9);
+  reader.get("ema_decay", c.ema_decay, 0.0, 0.999999999);
   reader.get("frozen", c.frozen);
   reader.get<uint64_t>("seed", c.seed, 0, std::numeric_limits<int64_t>::max());
   reader.get<int64_t>("log_interval", c.log_interval, 1, kMaxSteps);

@@ -24,6 +24,7 @@ struct TrainConfig {
   std::string schedule = "cosine";  // "cosine" or "constant" (after the linear warm-up)
   int64_t warmup_steps = 0;
   double grad_clip_norm = 0;        // 0: no clipping (the norm is still logged)
+  double ema_decay = 0;             // > 0: keep an exponential moving average of the weights (train/weight_average.h)
   // Parameters whose name starts with one of these are frozen (no gradient, not optimised):
   // e.g. "vision." freezes the vision tower, "mlp1." the projector.
   std::vector<std::string> frozen;

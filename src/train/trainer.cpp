@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -15,6 +16,7 @@
 #include "common/progress.h"
 #include "train/checkpoint.h"
 #include "train/data_order.h"
+#include "train/weight_average.h"
 
 namespace sgdrive {
 namespace {
@@ -88,12 +90,15 @@ TrainSummary train_model(const TrainConfig& config, torch::nn::Module& model, in
   TrainSummary summary;
   summary.total_steps = config.total_steps(num_samples);
   TrainState state;
+  std::optional<WeightAverage> average;
+  if (config.ema_decay > 0) average.emplace(model, config.ema_decay);
   if (run.resume) {
     const std::string stored = checkpoint_config(latest_checkpoint(run.dir));
     require(stored == run.config_json, "{}: the configuration differs from the run's config.json; resume with the same one",
             run.dir);
     state = load_checkpoint(run.dir, model, optimizer);
     spdlog::info("resuming {} at step {}", run.dir, state.step);
+    if (average) average->load((fs::path(latest_checkpoint(run.dir)) / kAverageFile).string());
   } else {
     require(!has_checkpoint(run.dir), "{}: already holds a training run; pass --resume or choose another folder", run.dir);
     fs::create_directories(run.dir);
@@ -124,6 +129,7 @@ TrainSummary train_model(const TrainConfig& config, torch::nn::Module& model, in
     }
     const double grad_norm = clip_gradients(params, config.grad_clip_norm);
     optimizer.step();
+    if (average) average->update(model);
     ++state.step;
     summary.final_loss = total;
     summary.final_terms = terms;
@@ -141,13 +147,15 @@ TrainSummary train_model(const TrainConfig& config, torch::nn::Module& model, in
       model.train();
     }
     if (state.step == end_step || (config.checkpoint_interval > 0 && state.step % config.checkpoint_interval == 0))
-      summary.checkpoint = save_checkpoint(run.dir, model, optimizer, state, run.config_json);
+      summary.checkpoint =
+          save_checkpoint(run.dir, model, optimizer, state, run.config_json, average ? &average->tensors() : nullptr);
     progress.advance();
   }
   progress.finish();
   summary.steps = state.step;
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (summary.checkpoint.empty()) summary.checkpoint = latest_checkpoint(run.dir);  // resumed a finished run
+  if (average) average->copy_to(model);  // the caller evaluates what inference will run
   return summary;
 }
 

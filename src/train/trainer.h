@@ -53,6 +53,8 @@ std::vector<torch::Tensor> apply_freezing(torch::nn::Module& model, const std::v
 
 torch::optim::AdamW make_optimizer(const TrainConfig& config, const std::vector<torch::Tensor>& params);
 
+// With config.ema_decay > 0 the run keeps a WeightAverage (checkpointed, resumed), and `model`
+// holds the average when train_model returns.
 TrainSummary train_model(const TrainConfig& config, torch::nn::Module& model, int64_t num_samples,
                          const BatchLoss& loss, const TrainRun& run, const Evaluation& evaluate = nullptr);
 

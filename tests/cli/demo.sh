@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # sgdrive demo end to end on a mini world with very short training (issue 6): every step runs,
-# the report holds both score tables with all five agents and links figures that exist, and a
+# the report holds both score tables with all six agents and links figures that exist, and a
 # rerun continues from the finished runs and reproduces the same scores.
 set -eu
 sgdrive=$1
@@ -12,7 +12,7 @@ demo=("$sgdrive" demo --data "$tmp/mini.sqlite" --config "$tmp/run.json" --out "
 SGDRIVE_QUIET=1 "${demo[@]}" >"$tmp/log"
 grep -q "report:    $tmp/demo/report.md" "$tmp/log"
 report=$tmp/demo/report.md
-for agent in human constant_velocity ego_mlp pdm_closed sgdrive; do
+for agent in human constant_velocity ego_mlp pdm_closed sgdrive sgdrive_text; do
   [ "$(grep -c "^| $agent " "$report")" -eq 2 ] || { echo "$agent: not in both tables"; cat "$report"; exit 1; }
 done
 # Every linked figure exists and is a PNG.

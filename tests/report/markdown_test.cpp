@@ -47,6 +47,23 @@ TEST(Markdown, ScoreTableInNavsimOrderWithMissingCells) {
             "| constant velocity | 100.0 | 50.0 | 25.0 | 87.5 | — | 50.0 |\n");
 }
 
+TEST(Markdown, ScoreTableSaysHowManyScenesAnAgentFailedOn) {
+  std::string all = write_temp("all.json", R"({"metric": "pdms", "scenes": 4, "valid": 4, "mean": {"score": 0.5}})");
+  std::string some = write_temp("some.json", R"({"metric": "pdms", "scenes": 4, "valid": 3, "mean": {"score": 0.25}})");
+  EXPECT_EQ(score_table({{"human", all}, {"text", some}}),
+            "| Agent | PDMS |\n"
+            "|:---|---:|\n"
+            "| human | 50.0 |\n"
+            "| text (3 of 4 scenes scored) | 25.0 |\n");
+  std::string bad = write_temp("bad.json", R"({"metric": "pdms", "scenes": 4, "valid": "3", "mean": {"score": 0.25}})");
+  try {
+    score_table({{"x", bad}});
+    FAIL() << "a non-numeric count was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.json: field 'valid'"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Markdown, EpdmsHeadersAndUnknownColumnsLast) {
   std::string e = write_temp("e.json", R"({"metric": "epdms", "mean": {
       "score": 0.6, "pdm_score": 0.62, "lane_keeping": 0.9, "two_frame_extended_comfort": 0.8, "extra": 0.1}})");

@@ -165,6 +165,32 @@ TEST_F(WorldRunTest, StructuredMaskIsolatesQueryGroupsThroughTheWholeNetwork) {
   }
 }
 
+// The text trajectory's decoding (Table 3): greedy tokens from the KV cache of a structured-mask
+// prefill equal those of full recomputation, each token appended to the prompt and the whole
+// sequence run again (the answer rows are plain causal, §5.1).
+TEST_F(WorldRunTest, AnswerDecodingWithTheCacheEqualsFullRecomputation) {
+  const WorldRunConfig config = parse_world_run_config(config_json(1, 1), "test");
+  std::vector<WorldSample> samples = load_world_samples(Dataset(data_), "train", config.features, 2, 1);
+  samples[0].conversation.resize(2);  // system and user: the prompt ends at the assistant header
+  const Tokenizer tok = Tokenizer::preset("tiny");
+  const BatchFormat format = batch_format(config, tok, true);
+  const WorldExample e = trajectory_example(samples[0], format);
+  WorldBatch batch = make_world_batch({&e}, format, false);
+  torch::NoGradGuard no_grad;
+  SGDrive model = make_sgdrive(config);
+  ASSERT_EQ(model->config().mask.mode, MaskMode::kStructured);
+  const std::vector<int64_t> tokens = generate_answer(*model, batch, 4, {});
+  ASSERT_EQ(tokens.size(), 4u);
+  for (int64_t token : tokens) {
+    const torch::Tensor hidden = model->forward(batch).hidden;
+    EXPECT_EQ(model->vlm->logits(hidden.select(1, hidden.size(1) - 1)).argmax(-1).item<int64_t>(), token);
+    batch.input_ids = torch::cat({batch.input_ids, torch::full({1, 1}, token, torch::kLong)}, 1);
+    batch.key_valid = torch::cat({batch.key_valid, torch::ones({1, 1}, torch::kBool)}, 1);
+  }
+  WorldBatch two = make_world_batch({&e, &e}, format, false);
+  EXPECT_THROW(generate_answer(*model, two, 4, {}), Error);
+}
+
 TEST_F(WorldRunTest, TinyModelOverfitsAFewScenes) {
   const auto start = std::chrono::steady_clock::now();
   // Two scenes, one frame each, a high learning rate and every head weighted 1 (the agent head's

@@ -61,19 +61,26 @@ GenerationResult InternVLImpl::generate_greedy(const GenerationRequest& request)
   require(request.input_ids.dim() == 1 && request.input_ids.numel() > 0, "the prompt must be a non-empty 1-D id list");
   const auto device = language_model->lm_head->weight.device();
   torch::Tensor images = request.pixel_values.defined() ? encode_images(request.pixel_values.to(device)) : torch::Tensor();
-  torch::Tensor x = embed(request.input_ids.to(device).unsqueeze(0), images, request.image_context_id);
-
   KvCache cache;
+  const torch::Tensor hidden = prefill(embed(request.input_ids.to(device).unsqueeze(0), images, request.image_context_id), {}, {}, &cache);
+  return decode_greedy(hidden, cache, request.max_new_tokens, request.stop_ids);
+}
+
+GenerationResult InternVLImpl::decode_greedy(torch::Tensor hidden, KvCache& cache, int max_new_tokens,
+                                             const std::vector<int64_t>& stop_ids) {
+  torch::NoGradGuard no_grad;
+  require(hidden.dim() == 3 && hidden.size(0) == 1, "greedy decoding continues one sequence: hidden must be [1, L, d]");
+  const auto device = language_model->lm_head->weight.device();
   GenerationResult result;
   std::vector<torch::Tensor> step_logits;
-  for (int step = 0; step < request.max_new_tokens; ++step) {
-    torch::Tensor hidden = prefill(x, {}, {}, &cache);
-    torch::Tensor last = logits(hidden.select(1, hidden.size(1) - 1)).to(torch::kFloat);  // [1, vocab]
+  for (int step = 0; step < max_new_tokens; ++step) {
+    const torch::Tensor last = logits(hidden.select(1, hidden.size(1) - 1)).to(torch::kFloat);  // [1, vocab]
     const int64_t token = last.argmax(-1).item<int64_t>();
     step_logits.push_back(last[0].cpu());
     result.tokens.push_back(token);
-    if (std::find(request.stop_ids.begin(), request.stop_ids.end(), token) != request.stop_ids.end()) break;
-    x = embed(torch::tensor({token}, torch::TensorOptions(torch::kLong).device(device)).unsqueeze(0), {}, -1);
+    if (std::find(stop_ids.begin(), stop_ids.end(), token) != stop_ids.end()) break;
+    const torch::Tensor x = embed(torch::tensor({token}, torch::TensorOptions(torch::kLong).device(device)).unsqueeze(0), {}, -1);
+    hidden = prefill(x, {}, {}, &cache);
   }
   result.logits = step_logits.empty() ? torch::zeros({0, config_.llm.vocab_size}) : torch::stack(step_logits);
   return result;

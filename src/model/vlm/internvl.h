@@ -49,6 +49,10 @@ class InternVLImpl : public torch::nn::Module {
 
   // Greedy decoding with a KV cache (§4.5); no autograd.
   GenerationResult generate_greedy(const GenerationRequest& request);
+  // The greedy continuation of one sequence whose prefill filled `cache` and returned `hidden`
+  // [1, L, d] (under any mask): each new token attends to everything before it.
+  GenerationResult decode_greedy(torch::Tensor hidden, KvCache& cache, int max_new_tokens,
+                                 const std::vector<int64_t>& stop_ids);
 
   const VlmConfig& config() const { return config_; }
 

@@ -20,7 +20,7 @@ SGDriveImpl::SGDriveImpl(const vlm::VlmConfig& vlm_config, const WorldModelConfi
   heads = register_module("heads", WorldHeads(world_config));
 }
 
-SGDriveOutput SGDriveImpl::forward(const WorldBatch& batch) {
+SGDriveOutput SGDriveImpl::forward(const WorldBatch& batch, vlm::KvCache* cache) {
   const int64_t b = batch.size();
   const torch::Tensor images = vlm->encode_images(batch.pixel_values);  // [B·tiles, T, d]
   torch::Tensor embeddings = vlm->embed(batch.input_ids, images, batch.tokens.image_context);
@@ -39,9 +39,19 @@ SGDriveOutput SGDriveImpl::forward(const WorldBatch& batch) {
   const torch::Tensor mask = attention_bias(batch.layouts, batch.key_valid, config_.mask, embeddings.scalar_type(),
                                             embeddings.device());
   SGDriveOutput out;
-  out.hidden = vlm->prefill(embeddings, mask);
+  out.hidden = vlm->prefill(embeddings, mask, {}, cache);
   if (with_queries) out.states = gather_query_states(out.hidden, positions, config_.queries);
   return out;
+}
+
+std::vector<int64_t> generate_answer(SGDriveImpl& model, const WorldBatch& prompt, int max_new_tokens,
+                                     const std::vector<int64_t>& stop_ids) {
+  torch::NoGradGuard no_grad;
+  require(prompt.size() == 1, "generate_answer: one prompt at a time, got a batch of {}", prompt.size());
+  require(prompt.key_valid.all().item<bool>(), "generate_answer: the prompt must not be padded");
+  vlm::KvCache cache;
+  const SGDriveOutput out = model.forward(prompt, &cache);
+  return model.vlm->decode_greedy(out.hidden, cache, max_new_tokens, stop_ids).tokens;
 }
 
 torch::Tensor text_loss(vlm::InternVLImpl& vlm, const torch::Tensor& hidden, const torch::Tensor& labels) {

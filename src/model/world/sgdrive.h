@@ -28,7 +28,8 @@ class SGDriveImpl : public torch::nn::Module {
   // §10 steps 1–4 (§1's data flow): the batch's tiles through the vision tower and projector, the
   // token embeddings with the image rows, the encoded queries in the query rows (when the batch has
   // query blocks), one prefill with the structured or causal mask ANDed with the padding.
-  SGDriveOutput forward(const WorldBatch& batch);
+  // `cache`: filled with the prefill's keys and values, for decoding after it.
+  SGDriveOutput forward(const WorldBatch& batch, vlm::KvCache* cache = nullptr);
 
   const WorldModelConfig& config() const { return config_; }
 
@@ -40,6 +41,12 @@ class SGDriveImpl : public torch::nn::Module {
   WorldModelConfig config_;
 };
 TORCH_MODULE(SGDrive);
+
+// The assistant's answer to a batch of one prompt (its chat up to the assistant header, §2.5): the
+// prefill of forward(), then greedy tokens until a stop id or `max_new_tokens`. The answer rows
+// are plain causal under either mask_mode (§5.1), so each new token attends to everything before.
+std::vector<int64_t> generate_answer(SGDriveImpl& model, const WorldBatch& prompt, int max_new_tokens,
+                                     const std::vector<int64_t>& stop_ids);
 
 // §7 L_text: next-token cross-entropy at the positions whose label is not kIgnoreLabel, averaged
 // over them. hidden [B, L, d], labels [B, L]; the LM head runs on the labelled rows only.
