@@ -176,10 +176,11 @@ void write_results(const EvaluateRequest& request, const std::string& metric, st
   // Column means skip invalid rows and NaN cells, as NAVSIM's mean(skipna=True).
   std::vector<double> sums(columns.size(), 0);
   std::vector<int> counts(columns.size(), 0);
-  int valid = 0, without_reference = 0;
+  int valid = 0, without_reference = 0, failed = 0;
+  constexpr int kShownFailures = 3;  // the CSV marks every invalid scene; the log explains a few
   for (const SceneRow& r : rows) {
     if (!r.valid) {
-      spdlog::warn("scene {} not scored ({}): {}", r.token, metric, r.error);
+      if (++failed <= kShownFailures) spdlog::warn("scene {} not scored ({}): {}", r.token, metric, r.error);
       continue;
     }
     ++valid;
@@ -190,6 +191,7 @@ void write_results(const EvaluateRequest& request, const std::string& metric, st
         ++counts[c];
       }
   }
+  if (failed > kShownFailures) spdlog::warn("{} more scenes not scored ({})", failed - kShownFailures, metric);
   // An agent that fails everywhere (a text planner that never writes a trajectory) is a result,
   // not a crash: the means stay empty and the warning says why.
   if (valid == 0)

@@ -111,7 +111,9 @@ class SGDriveTextAgent : public Agent {
     const std::vector<int64_t> tokens = world_model::generate_answer(*world_.model, prompt, max_answer_tokens_, stop_ids_);
     const std::string text = world_.tokenizer.decode(std::vector<int32_t>(tokens.begin(), tokens.end()), true);
     const ParsedTrajectory parsed = parse_trajectory_answer(text);
-    require(parsed.ok, "scene {}: the generated answer holds no trajectory ({}): '{}'", input.token, parsed.error, text);
+    constexpr size_t kShownCharacters = 160;
+    require(parsed.ok, "scene {}: the generated answer holds no trajectory ({}): '{}{}'", input.token, parsed.error,
+            text.substr(0, kShownCharacters), text.size() > kShownCharacters ? "…" : "");
     return parsed.trajectory;
   }
 
