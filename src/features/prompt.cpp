@@ -134,7 +134,7 @@ class AnswerParser {
     size_t digits = pos_;
     while (pos_ < text_.size() && std::isdigit(static_cast<unsigned char>(text_[pos_]))) ++pos_;
     if (pos_ == digits) {
-      pos_ = start;
+      if (pos_ < text_.size()) pos_ = start;  // a sign at the very end may still become a number
       return error("expected a number");
     }
     if (pos_ < text_.size() && text_[pos_] == '.') {
@@ -155,6 +155,8 @@ class AnswerParser {
     return false;
   }
   const std::string& error_message() const { return error_; }
+  // The last error is at the end of the text: more text could still make it parse.
+  bool error_at_end() const { return pos_ >= text_.size(); }
 
  private:
   const std::string& text_;
@@ -170,6 +172,7 @@ ParsedTrajectory parse_trajectory_answer(const std::string& text, int num_poses,
   size_t start = text.find(opening);
   if (start == std::string::npos) {
     out.error = "no '[PT,' in the answer";
+    out.incomplete = true;
     return out;
   }
   if (text.find(opening, start + 1) != std::string::npos) {
@@ -184,12 +187,14 @@ ParsedTrajectory parse_trajectory_answer(const std::string& text, int num_poses,
                 p.expect(',') && p.number(heading) && p.expect(')');
     if (!good) {
       out.error = fmt::format("point {}: {}", k + 1, p.error_message());
+      out.incomplete = p.error_at_end();
       return out;
     }
     out.trajectory.poses.emplace_back(x, y, heading);
   }
   if (!p.expect(']') || !p.at_end()) {
     out.error = fmt::format("after {} points: {}", num_poses, p.error_message());
+    out.incomplete = p.error_at_end();
     return out;
   }
   out.ok = true;

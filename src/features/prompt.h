@@ -64,7 +64,8 @@ std::string trajectory_answer(const Trajectory& future);
 struct ParsedTrajectory {
   bool ok = false;
   Trajectory trajectory;
-  std::string error;  // why parsing failed, with the character offset
+  std::string error;        // why parsing failed, with the character offset
+  bool incomplete = false;  // failed only because the text ends early: a prefix of a valid answer
 };
 ParsedTrajectory parse_trajectory_answer(const std::string& text, int num_poses = 8, double interval_s = 0.5);
 

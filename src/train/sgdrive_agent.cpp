@@ -108,8 +108,16 @@ class SGDriveTextAgent : public Agent {
     const world_model::BatchFormat format = batch_format(world_.config, world_.tokenizer, true);
     const WorldExample example = world_model::trajectory_example(sample, format);  // no answer: ends at the header
     const WorldBatch prompt = world_model::make_world_batch({&example}, format, false);
-    const std::vector<int64_t> tokens = world_model::generate_answer(*world_.model, prompt, max_answer_tokens_, stop_ids_);
-    const std::string text = world_.tokenizer.decode(std::vector<int32_t>(tokens.begin(), tokens.end()), true);
+    auto text_of = [&](const std::vector<int64_t>& tokens) {
+      return world_.tokenizer.decode(std::vector<int32_t>(tokens.begin(), tokens.end()), true);
+    };
+    // Decoding ends with the first complete answer, or as soon as the text can no longer become one.
+    const auto still_open = [&](const std::vector<int64_t>& tokens) {
+      const ParsedTrajectory p = parse_trajectory_answer(text_of(tokens));
+      return !p.ok && p.incomplete;
+    };
+    const std::string text =
+        text_of(world_model::generate_answer(*world_.model, prompt, max_answer_tokens_, stop_ids_, still_open));
     const ParsedTrajectory parsed = parse_trajectory_answer(text);
     constexpr size_t kShownCharacters = 160;
     require(parsed.ok, "scene {}: the generated answer holds no trajectory ({}): '{}{}'", input.token, parsed.error,

@@ -115,6 +115,20 @@ TEST(Prompt, AnswerParsesBackToTheTrajectoryToTwoDecimals) {
   }
 }
 
+// What lets a decoder stop as soon as its text can no longer become an answer.
+TEST(Prompt, EveryPrefixOfAValidAnswerIsIncompleteAndAWrongCharacterIsNot) {
+  const std::string answer = "Plan: [PT, (+1.00, 0.0, -0.5), (+2.00, -0.40, +0.10)].";
+  for (size_t n = 0; n < answer.size(); ++n) {
+    const ParsedTrajectory p = parse_trajectory_answer(answer.substr(0, n), 2);
+    EXPECT_TRUE(p.ok || p.incomplete) << answer.substr(0, n);
+  }
+  for (const std::string& dead : {std::string("[PT, (1, 2), "), std::string("[PT, (1.x"), std::string("[PT, (1, 2, 3)) "),
+                                  answer + " and more", std::string("[PT, (1, 2, 3), (4, 5, 6)] [PT,")}) {
+    const ParsedTrajectory p = parse_trajectory_answer(dead, 2);
+    EXPECT_FALSE(p.ok || p.incomplete) << dead;
+  }
+}
+
 TEST(Prompt, MalformedAnswersAreRejectedWithAReason) {
   std::string two = "[PT, (+1.00, 0.0, 0.0), (+2.00, -0.40, +0.10)]";
   EXPECT_TRUE(parse_trajectory_answer(two, 2).ok);

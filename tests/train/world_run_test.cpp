@@ -187,6 +187,11 @@ TEST_F(WorldRunTest, AnswerDecodingWithTheCacheEqualsFullRecomputation) {
     batch.input_ids = torch::cat({batch.input_ids, torch::full({1, 1}, token, torch::kLong)}, 1);
     batch.key_valid = torch::cat({batch.key_valid, torch::ones({1, 1}, torch::kBool)}, 1);
   }
+  // keep_going ends decoding: here after the second token.
+  const WorldBatch prompt = make_world_batch({&e}, format, false);
+  const std::vector<int64_t> two_tokens = generate_answer(
+      *model, prompt, 4, {}, [](const std::vector<int64_t>& so_far) { return so_far.size() < 2; });
+  EXPECT_EQ(two_tokens, std::vector<int64_t>(tokens.begin(), tokens.begin() + 2));
   WorldBatch two = make_world_batch({&e, &e}, format, false);
   EXPECT_THROW(generate_answer(*model, two, 4, {}), Error);
 }

@@ -67,7 +67,7 @@ GenerationResult InternVLImpl::generate_greedy(const GenerationRequest& request)
 }
 
 GenerationResult InternVLImpl::decode_greedy(torch::Tensor hidden, KvCache& cache, int max_new_tokens,
-                                             const std::vector<int64_t>& stop_ids) {
+                                             const std::vector<int64_t>& stop_ids, const TokenPredicate& keep_going) {
   torch::NoGradGuard no_grad;
   require(hidden.dim() == 3 && hidden.size(0) == 1, "greedy decoding continues one sequence: hidden must be [1, L, d]");
   const auto device = language_model->lm_head->weight.device();
@@ -79,6 +79,7 @@ GenerationResult InternVLImpl::decode_greedy(torch::Tensor hidden, KvCache& cach
     step_logits.push_back(last[0].cpu());
     result.tokens.push_back(token);
     if (std::find(stop_ids.begin(), stop_ids.end(), token) != stop_ids.end()) break;
+    if (keep_going && !keep_going(result.tokens)) break;
     const torch::Tensor x = embed(torch::tensor({token}, torch::TensorOptions(torch::kLong).device(device)).unsqueeze(0), {}, -1);
     hidden = prefill(x, {}, {}, &cache);
   }

@@ -6,6 +6,7 @@
 
 #include <torch/torch.h>
 
+#include <functional>
 #include <vector>
 
 #include "model/vlm/qwen2.h"
@@ -21,6 +22,8 @@ struct GenerationRequest {
   int max_new_tokens = 32;
   std::vector<int64_t> stop_ids;      // e.g. <|im_end|> 151645, <|endoftext|> 151643
 };
+
+using TokenPredicate = std::function<bool(const std::vector<int64_t>& tokens)>;
 
 struct GenerationResult {
   std::vector<int64_t> tokens;  // new tokens; ends with the stop id when one was produced
@@ -50,9 +53,10 @@ class InternVLImpl : public torch::nn::Module {
   // Greedy decoding with a KV cache (§4.5); no autograd.
   GenerationResult generate_greedy(const GenerationRequest& request);
   // The greedy continuation of one sequence whose prefill filled `cache` and returned `hidden`
-  // [1, L, d] (under any mask): each new token attends to everything before it.
+  // [1, L, d] (under any mask): each new token attends to everything before it. Stops at a stop id,
+  // after max_new_tokens, or when `keep_going` (if given) says no to the tokens so far.
   GenerationResult decode_greedy(torch::Tensor hidden, KvCache& cache, int max_new_tokens,
-                                 const std::vector<int64_t>& stop_ids);
+                                 const std::vector<int64_t>& stop_ids, const TokenPredicate& keep_going = nullptr);
 
   const VlmConfig& config() const { return config_; }
 

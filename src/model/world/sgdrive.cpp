@@ -45,13 +45,13 @@ SGDriveOutput SGDriveImpl::forward(const WorldBatch& batch, vlm::KvCache* cache)
 }
 
 std::vector<int64_t> generate_answer(SGDriveImpl& model, const WorldBatch& prompt, int max_new_tokens,
-                                     const std::vector<int64_t>& stop_ids) {
+                                     const std::vector<int64_t>& stop_ids, const vlm::TokenPredicate& keep_going) {
   torch::NoGradGuard no_grad;
   require(prompt.size() == 1, "generate_answer: one prompt at a time, got a batch of {}", prompt.size());
   require(prompt.key_valid.all().item<bool>(), "generate_answer: the prompt must not be padded");
   vlm::KvCache cache;
   const SGDriveOutput out = model.forward(prompt, &cache);
-  return model.vlm->decode_greedy(out.hidden, cache, max_new_tokens, stop_ids).tokens;
+  return model.vlm->decode_greedy(out.hidden, cache, max_new_tokens, stop_ids, keep_going).tokens;
 }
 
 torch::Tensor text_loss(vlm::InternVLImpl& vlm, const torch::Tensor& hidden, const torch::Tensor& labels) {
