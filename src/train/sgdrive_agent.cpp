@@ -28,15 +28,20 @@ using world_model::WorldExample;
 
 torch::Tensor row_tensor(const float* values, int64_t n) { return torch::from_blob(const_cast<float*>(values), {1, n}).clone(); }
 
-// §10 steps 1–4 for a batch of samples: the query states of the frozen stage-1 model.
-world_model::QueryStates query_states(WorldRun& world, const std::vector<const WorldSample*>& samples) {
+// The samples' trajectory chats with the run's query blocks (§2.5) as one batch; a sample built from
+// history alone has no answer, so its chat ends at the assistant header.
+WorldBatch prompt_batch(const WorldRun& world, const std::vector<const WorldSample*>& samples) {
   const world_model::BatchFormat format = batch_format(world.config, world.tokenizer, true);
   std::vector<WorldExample> examples;
   for (const WorldSample* s : samples) examples.push_back(world_model::trajectory_example(*s, format));
   std::vector<const WorldExample*> batch;
   for (const WorldExample& e : examples) batch.push_back(&e);
-  const WorldBatch b = world_model::make_world_batch(batch, format, false);
-  return world.model->forward(b).states;
+  return world_model::make_world_batch(batch, format, false);
+}
+
+// §10 steps 1–4 for a batch of samples: the query states of the frozen stage-1 model.
+world_model::QueryStates query_states(WorldRun& world, const std::vector<const WorldSample*>& samples) {
+  return world.model->forward(prompt_batch(world, samples)).states;
 }
 
 // A Scene holding only what an agent may see: the 4 history frames, poses relative to the current one.
@@ -105,9 +110,7 @@ class SGDriveTextAgent : public Agent {
   Trajectory plan(const AgentInput& input) const override {
     torch::NoGradGuard no_grad;
     const WorldSample sample = world_inputs(history_scene(input), world_.config.features);
-    const world_model::BatchFormat format = batch_format(world_.config, world_.tokenizer, true);
-    const WorldExample example = world_model::trajectory_example(sample, format);  // no answer: ends at the header
-    const WorldBatch prompt = world_model::make_world_batch({&example}, format, false);
+    const WorldBatch prompt = prompt_batch(world_, {&sample});
     auto text_of = [&](const std::vector<int64_t>& tokens) {
       return world_.tokenizer.decode(std::vector<int32_t>(tokens.begin(), tokens.end()), true);
     };
