@@ -16,7 +16,7 @@ void add_bench(CLI::App& app) {
   CLI::App* cmd = bench->add_subcommand("vlm", "InternVL3 with random weights: sgemm GFLOP/s, ViT ms per tile, "
                                                "LLM prefill tokens/s and its share of sgemm, peak RSS");
   cmd->add_option("--config", vlm->config, "Model config: internvl3-2b, tiny or a JSON file")->capture_default_str();
-  cmd->add_option("--threads", vlm->threads, "Intra-op threads (0 = libtorch's default)");
+  cmd->add_option("--threads", vlm->threads, "Intra-op threads (0 = one, as training and the agents run; OpenBLAS uses every core)");
   cmd->add_option("--device", vlm->device, "Torch device (cpu, cuda, ...)")->capture_default_str();
   cmd->add_option("--dtype", vlm->dtype, "float32 or bfloat16")->capture_default_str();
   cmd->add_option("--tiles", vlm->vit_tiles, "Tiles per ViT call")->capture_default_str();

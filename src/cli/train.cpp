@@ -5,6 +5,7 @@
 #include "cli/commands.h"
 #include "common/progress.h"
 #include "train/ego_mlp_agent.h"
+#include "train/rft_run.h"
 #include "train/sgdrive_agent.h"
 #include "train/world_train.h"
 
@@ -120,14 +121,47 @@ void add_train_planner(CLI::App& train) {
   cmd->callback([options] { run_train_planner(*options); });
 }
 
+void run_train_rft(const RftOptions& options) {
+  const RftReport r = train_rft(options);
+  fmt::print("metric caches of {} {} scenes in {}\n", r.scenes, options.split, format_duration(r.cache_seconds));
+  if (r.steps > r.start_step)
+    fmt::print("RL steps {}..{} of {} in {} ({:.1f} ms/step); rollout PDMS {:.4f} at the first step, {:.4f} at the last\n",
+               r.start_step, r.steps, r.total_steps, format_duration(r.train_seconds),
+               1e3 * r.train_seconds / double(r.steps - r.start_step), r.first_reward, r.final_reward);
+  fmt::print("checkpoint {}\n", r.checkpoint);
+}
+
+void add_train_rft(CLI::App& train) {
+  auto options = std::make_shared<RftOptions>();
+  CLI::App* cmd = train.add_subcommand(
+      "rft", "SGDrive stage 3: fine-tune the stage-2 planner with DiffGRPO, rewarded by the PDM score of 8 "
+             "stochastic rollouts per scene, with a behaviour-cloning term on the frozen stage-2 planner");
+  cmd->add_option("--planner", options->planner_run, "The stage-2 run folder (from `sgdrive train planner`)")->required();
+  cmd->add_option("--data", options->data, "The data set the stage-2 run cached")->required();
+  cmd->add_option("--out", options->out, "Run folder: world.json, planner.json, log.jsonl, checkpoints")->required();
+  cmd->add_option("--config", options->config_path,
+                  "RL run JSON {train, rft: {group_size, rollout_eta, rollout_min_std, rollout_noise_clip, step_discount, "
+                  "log_prob_min_std, bc_weight}, reward_weights: {ego_progress, time_to_collision, comfort}}; default: the "
+                  "stage-1 config's \"stage3\" section");
+  cmd->add_option("--split", options->split, "Split to train on (the stage-2 run's cache-<split>)")->capture_default_str();
+  cmd->add_flag("--resume", options->resume, "Continue the run in --out where it stopped");
+  cmd->add_option("--threads", options->threads, "Metric caching and scoring threads (0 = all cores)")
+      ->check(CLI::Range(0, 1024))
+      ->capture_default_str();
+  cmd->add_option("--stop-after", options->stop_after, "Stop after N steps, as if killed (for tests)")
+      ->check(CLI::Range(int64_t(0), int64_t(1) << 40));
+  cmd->callback([options] { run_train_rft(*options); });
+}
+
 }  // namespace
 
 void add_train(CLI::App& app) {
-  CLI::App* train = app.add_subcommand("train", "Train a model (ego-mlp, world, planner)");
+  CLI::App* train = app.add_subcommand("train", "Train a model (ego-mlp, world, planner, rft)");
   train->require_subcommand(1);
   add_train_ego_mlp(*train);
   add_train_world(*train);
   add_train_planner(*train);
+  add_train_rft(*train);
 }
 
 }  // namespace sgdrive::cli

@@ -7,32 +7,29 @@
 namespace sgdrive {
 namespace {
 
-// Weights of the weighted average (§5 Aggregate); DDC is computed but weighs 0 in v1.1.
-constexpr double kProgressWeight = 5, kTtcWeight = 5, kComfortWeight = 2, kDdcWeight = 0;
-
 void check_unit(double v, const char* name) {
   require(std::isfinite(v) && v >= 0 && v <= 1, "pdm score: {} = {} is outside [0, 1]", name, v);
 }
 
 }  // namespace
 
-double pdm_score(const PdmSubScores& s) {
+double pdm_score(const PdmSubScores& s, const PdmWeights& w) {
   check_unit(s.no_collision, "NC");
   check_unit(s.drivable_area, "DAC");
   check_unit(s.driving_direction, "DDC");
   check_unit(s.time_to_collision, "TTC");
   check_unit(s.ego_progress, "EP");
   check_unit(s.comfort, "C");
-  const double weighted = kProgressWeight * s.ego_progress + kTtcWeight * s.time_to_collision +
-                          kComfortWeight * s.comfort + kDdcWeight * s.driving_direction;
-  const double total = kProgressWeight + kTtcWeight + kComfortWeight + kDdcWeight;
+  const double weighted = w.ego_progress * s.ego_progress + w.time_to_collision * s.time_to_collision +
+                          w.comfort * s.comfort;
+  const double total = w.ego_progress + w.time_to_collision + w.comfort;
   return s.no_collision * s.drivable_area * weighted / total;
 }
 
 namespace {
 
 // §6 weights: EP 5, TTC 5, LK 2, HC 2, EC 2.
-constexpr double kLaneKeepingWeight = 2, kHistoryComfortWeight = 2, kExtendedComfortWeight = 2;
+constexpr double kProgressWeight = 5, kTtcWeight = 5, kLaneKeepingWeight = 2, kHistoryComfortWeight = 2, kExtendedComfortWeight = 2;
 
 void check_epdms(const EpdmsSubScores& s) {
   check_unit(s.no_collision, "NC");

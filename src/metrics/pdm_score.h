@@ -15,8 +15,15 @@ struct PdmSubScores {
   double comfort = 0;                // C ∈ {0, 1}, weight 2
 };
 
-// PDMS = NC·DAC·(5·EP + 5·TTC + 2·C + 0·DDC)/12. Throws Error on a sub-score outside [0, 1].
-double pdm_score(const PdmSubScores& s);
+// The weights of the weighted average (§5 Aggregate; DDC weighs 0 in v1.1). SGDrive's RL stage
+// rewards with EP 10, TTC 5, C 2 (sgdrive.md §9.4).
+struct PdmWeights {
+  double ego_progress = 5, time_to_collision = 5, comfort = 2;
+};
+
+// PDMS = NC·DAC·(5·EP + 5·TTC + 2·C + 0·DDC)/12 with the default weights. Throws Error on a
+// sub-score outside [0, 1].
+double pdm_score(const PdmSubScores& s, const PdmWeights& weights = {});
 
 // NAVSIM v2's sub-scores (§6, §7), named as its CSV columns.
 struct EpdmsSubScores {

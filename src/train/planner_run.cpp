@@ -60,11 +60,28 @@ double sampled_l1(SGDrivePlanner& model, const QueryCache& cache, int batch_size
 
 }  // namespace
 
-void read_config(ConfigReader& reader, PlannerRunConfig& config) {
+void read_planner(ConfigReader& reader, planner::PlannerConfig& config) {
   std::string preset;
   reader.get("planner_preset", preset);
-  if (!preset.empty()) config.planner = planner::load_planner_config(preset);
-  reader.section("planner", config.planner);
+  if (!preset.empty()) config = planner::load_planner_config(preset);
+  reader.section("planner", config);
+}
+
+planner::PlannerConfig run_planner_config(const std::string& text, const std::string& where) {
+  const nlohmann::json json = parse_json(text, where);
+  require(json.is_object(), "{}: expected a JSON object", where);
+  nlohmann::json planner_fields = nlohmann::json::object();
+  for (const char* key : {"planner_preset", "planner"})
+    if (json.contains(key)) planner_fields[key] = json[key];
+  planner::PlannerConfig config = PlannerRunConfig{}.planner;
+  ConfigReader reader(planner_fields, where);
+  read_planner(reader, config);
+  reader.finish();
+  return config;
+}
+
+void read_config(ConfigReader& reader, PlannerRunConfig& config) {
+  read_planner(reader, config.planner);
   reader.section("train", config.train);
   reader.get("eval_batch", config.eval_batch, 1, 1 << 16);
   reader.finish();

@@ -37,6 +37,11 @@ struct PlannerRunConfig {
   int eval_batch = 64;  // scenes per sampling call during validation
 };
 void read_config(ConfigReader& reader, PlannerRunConfig& config);
+// The planner of a stage-2 or stage-3 run config: "planner_preset" (a built-in preset or a file),
+// then the "planner" overrides.
+void read_planner(ConfigReader& reader, planner::PlannerConfig& config);
+// The planner of a run config's text, whatever the stage's other fields (what the agent needs).
+planner::PlannerConfig run_planner_config(const std::string& text, const std::string& where);
 // `text` is the JSON of a config file ("{}" gives the defaults); `where` names it in errors.
 PlannerRunConfig parse_planner_run_config(const std::string& text, const std::string& where);
 

@@ -17,6 +17,7 @@
 #include "model/torch_threads.h"
 #include "train/checkpoint.h"
 #include "train/query_cache.h"
+#include "train/stage_runs.h"
 #include "train/world_run.h"
 
 namespace sgdrive {
@@ -134,14 +135,6 @@ class SGDriveTextAgent : public Agent {
   int max_answer_tokens_ = 0;
 };
 
-std::string world_run_of(const std::string& planner_run) {
-  const std::string path = (fs::path(planner_run) / "world.json").string();
-  const nlohmann::json json = read_json_file(path);
-  require(json.is_object() && json.contains("world_run") && json["world_run"].is_string(),
-          "{}: expected {{\"world_run\": \"<stage-1 run folder>\"}}", path);
-  return json["world_run"].get<std::string>();
-}
-
 }  // namespace
 
 CacheReport cache_query_states(const std::string& world_run, const std::string& data, const std::string& split,
@@ -187,26 +180,9 @@ CacheReport cache_query_states(const std::string& world_run, const std::string& 
 }
 
 SGDrivePlannerReport train_sgdrive_planner(const SGDrivePlannerOptions& options) {
-  fs::create_directories(options.out);
-  const std::string world_json = (fs::path(options.out) / "world.json").string();
-  const std::string world_run = fs::absolute(options.world_run).lexically_normal().string();
-  if (fs::exists(world_json)) {
-    require(world_run_of(options.out) == world_run, "{}: the run was trained on the stage-1 run {}, not {}",
-            options.out, world_run_of(options.out), world_run);
-  } else {
-    write_file_atomic(world_json, nlohmann::json{{"world_run", world_run}}.dump(2) + "\n");
-  }
-  // The planner config: the file given, else the stage-1 run config's "stage2" section.
-  std::string config_path = options.config_path;
-  if (config_path.empty()) {
-    config_path = (fs::path(options.out) / "stage2.json").string();
-    if (!fs::exists(config_path)) {
-      const std::string path = (fs::path(options.world_run) / "config.json").string();
-      const nlohmann::json run = read_json_file(path);
-      require(run.is_object() && run.contains("stage2"), "{}: no \"stage2\" section; pass --config", path);
-      write_file_atomic(config_path, run["stage2"].dump(2) + "\n");
-    }
-  }
+  link_world_run(options.out, options.world_run);
+  const std::string config_path =
+      stage_config_path(options.config_path, options.out, options.world_run, "stage2", /*optional=*/false);
   SGDrivePlannerReport report;
   const std::string train_cache = (fs::path(options.out) / ("cache-" + options.split)).string();
   report.train_cache = cache_query_states(options.world_run, options.data, options.split, train_cache, options.threads,
@@ -233,8 +209,7 @@ std::unique_ptr<Agent> load_sgdrive_agent(const std::string& planner_run) {
   use_one_intra_op_thread();  // the evaluator plans scenes on parallel threads
   WorldRun world = load_world_run(world_run_of(planner_run));
   const std::string checkpoint = latest_checkpoint(planner_run);
-  const PlannerRunConfig config = parse_planner_run_config(checkpoint_config(checkpoint), checkpoint + "/config.json");
-  planner::SGDrivePlanner planner(config.planner);
+  planner::SGDrivePlanner planner(run_planner_config(checkpoint_config(checkpoint), checkpoint + "/config.json"));
   load_model_weights(checkpoint, *planner);
   return std::make_unique<SGDriveAgent>(std::move(world), std::move(planner));
 }

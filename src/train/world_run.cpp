@@ -87,6 +87,7 @@ void read_config(ConfigReader& reader, WorldRunConfig& config) {
   reader.section("stage1a", config.stage1a);
   reader.section("stage1b", config.stage1b);
   reader.get("stage2", config.stage2);
+  reader.get("stage3", config.stage3);
   reader.finish();
 }
 

@@ -30,6 +30,7 @@ struct WorldRunConfig {
   bool run_stage1a = true;           // false: 1b starts from the initial (or init_weights) VLM
   TrainConfig stage1a, stage1b;
   nlohmann::json stage2;             // the planner run's config (planner_run.h), for `train planner`
+  nlohmann::json stage3;             // the RL run's config (rft_run.h), for `train rft`
 
   // Resolved from the names above by parse_world_run_config.
   vlm::VlmConfig vlm_config;

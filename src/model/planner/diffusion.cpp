@@ -61,6 +61,10 @@ std::vector<int64_t> truncated_timesteps(const std::vector<int64_t>& timesteps, 
   return out;
 }
 
+double alpha_bar_prev(const DiffusionSchedule& schedule, const std::vector<int64_t>& timesteps, size_t i) {
+  return schedule.alpha_bar(i + 1 < timesteps.size() ? timesteps[i + 1] : -1);
+}
+
 DdimTransition ddim_transition(const torch::Tensor& x, const torch::Tensor& eps_hat, double alpha_bar,
                                double alpha_bar_prev, double eta, double min_std) {
   const torch::Tensor x0 = ((x - std::sqrt(1 - alpha_bar) * eps_hat) / std::sqrt(alpha_bar)).clamp(-1, 1);
@@ -78,9 +82,8 @@ DdimChain ddim_sample(const DiffusionSchedule& schedule, const std::vector<int64
   DdimChain chain{timesteps, {start}};
   for (size_t i = 0; i < timesteps.size(); ++i) {
     const torch::Tensor& x = chain.states.back();
-    const double alpha_prev = schedule.alpha_bar(i + 1 < timesteps.size() ? timesteps[i + 1] : -1);
     const DdimTransition step = ddim_transition(x, denoiser(x, timesteps[i]), schedule.alpha_bar(timesteps[i]),
-                                                alpha_prev, options.eta, options.min_std);
+                                                alpha_bar_prev(schedule, timesteps, i), options.eta, options.min_std);
     torch::Tensor next = step.mean;
     if (options.eta > 0) {
       const torch::Tensor z = torch::randn(x.sizes(), generator, x.options());

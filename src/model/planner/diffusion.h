@@ -40,6 +40,9 @@ std::vector<int64_t> ddim_timesteps(int train_steps, int ddim_steps);
 // below it: t_trunc = 20 on [80, 60, 40, 20, 0] gives [20, 0].
 std::vector<int64_t> truncated_timesteps(const std::vector<int64_t>& timesteps, int64_t t_trunc);
 
+// ᾱ_prev of step i of a chain over `timesteps`: ᾱ of timesteps[i+1], 1 after the last step.
+double alpha_bar_prev(const DiffusionSchedule& schedule, const std::vector<int64_t>& timesteps, size_t i);
+
 // One DDIM step x_t → x_prev without its noise (§8.4 steps 1–3): x̂0 = (x − √(1−ᾱ)·ε̂)/√ᾱ clamped
 // to [−1, 1]; ε recomputed from the clamped x̂0; σ = η·√((1−ᾱ_prev)/(1−ᾱ)·(1−ᾱ/ᾱ_prev)) floored at
 // 1e-10; mean = √ᾱ_prev·x̂0 + √max(0, 1−ᾱ_prev−σ²)·ε. The step's noise scale is max(σ, min_std).

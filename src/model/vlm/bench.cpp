@@ -7,6 +7,7 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "model/torch_threads.h"
 #include "model/vlm/internvl.h"
 
 namespace sgdrive::vlm {
@@ -87,6 +88,7 @@ int run_vlm_bench(const VlmBenchOptions& o) {
   const torch::ScalarType dtype = parse_dtype(o.dtype);
   torch::Device device(o.device);
   if (o.threads > 0) torch::set_num_threads(o.threads);
+  else use_one_intra_op_thread();  // OpenBLAS still runs each matmul on every core
   torch::NoGradGuard no_grad;
   nlohmann::json report = {{"config", config.name}, {"device", device.str()}, {"dtype", o.dtype},
                            {"threads", torch::get_num_threads()}, {"parameters", parameter_count(config)}};

@@ -14,7 +14,7 @@ struct VlmBenchOptions {
   std::string config = "tiny";                  // preset name or JSON path
   std::string device = "cpu";                   // any torch device string: cpu, cuda, cuda:1
   std::string dtype = "float32";                // float32 | bfloat16 (the network; sgemm is float32)
-  int threads = 0;                              // 0: libtorch's default
+  int threads = 0;                              // intra-op threads; 0: one (model/torch_threads.h)
   int vit_tiles = 1;                            // tiles per ViT call
   std::vector<int> prefill_tokens = {1024, 5000};
   int repeats = 1;                              // best of this many timed runs
