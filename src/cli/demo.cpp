@@ -1,7 +1,8 @@
 // sgdrive demo: the main job on the embedded default data (issue 6). Generate the synthetic data
 // set → train the ego-status MLP → SGDrive stage 1 (world) → cache the query states → stage 2
-// (planner) → evaluate every agent on the test split with PDMS and EPDMS → a report (Markdown
-// plus PNGs: score tables, training curves, bird's-eye figures with the planned trajectories).
+// (planner) → stage 3 (RL) → evaluate every agent on the test split with PDMS and EPDMS → a report
+// (Markdown plus PNGs: score tables, training curves, bird's-eye figures with the planned
+// trajectories).
 // Every step keeps its output in OUT/, and a rerun of the demo continues where one stopped.
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -18,6 +19,7 @@
 #include "report/plot.h"
 #include "scene/dataset.h"
 #include "train/ego_mlp_agent.h"
+#include "train/rft_run.h"
 #include "train/sgdrive_agent.h"
 #include "train/world_train.h"
 
@@ -45,31 +47,32 @@ DemoPlan demo_plan(const std::string& preset) {
   fail("--preset '{}': expected tiny or bench", preset);
 }
 
-// The agents of the comparison, in table order, with their run folder (empty: none).
+// The agents of the comparison, in table order: the name in the tables and figures, the
+// `evaluate --agent` and its run folder (empty: none).
 struct DemoAgent {
-  std::string name, checkpoint;
+  std::string label, agent, checkpoint;
 };
 
 void step(int index, const std::string& what) {
-  fmt::print("\n== {}/7 {}\n", index, what);
+  fmt::print("\n== {}/8 {}\n", index, what);
   std::fflush(stdout);  // seen at once through a pipe (tee, CI logs)
 }
 
 // The evaluation output of an agent: OUT/eval/<agent>.csv, which becomes <agent>-<metric>.csv.
-std::string eval_path(const std::string& out, const std::string& agent) { return out + "/eval/" + agent + ".csv"; }
+std::string eval_path(const std::string& out, const std::string& label) { return out + "/eval/" + label + ".csv"; }
 
-std::string eval_path(const std::string& out, const std::string& agent, const std::string& metric) {
-  return metric_out_path(eval_path(out, agent), metric);
+std::string eval_path(const std::string& out, const std::string& label, const std::string& metric) {
+  return metric_out_path(eval_path(out, label), metric);
 }
 
 // The training curves of one run log as a PNG; returns its file name inside OUT/figures.
 std::string plot_run(const std::string& out, const std::string& log, const std::string& name,
-                     const std::vector<std::string>& keys, bool log_y) {
+                     const std::vector<std::string>& keys, bool log_y, const std::string& y_label = "loss") {
   const std::string file = "figures/" + name + ".png";
   PlotOptions options;
   options.title = name;
   options.x_label = "step";
-  options.y_label = "loss";
+  options.y_label = y_label;
   options.log_y = log_y;
   write_png(out + "/" + file, plot_lines(read_jsonl_series(log, keys), options));
   return file;
@@ -78,10 +81,10 @@ std::string plot_run(const std::string& out, const std::string& log, const std::
 // Bird's-eye figures of a few test scenes with every learned agent's plan beside the log.
 std::vector<std::string> scene_figures(const std::string& out, const Dataset& data, const std::vector<DemoAgent>& agents,
                                        int count) {
-  std::vector<std::unique_ptr<Agent>> planners;
+  std::vector<std::pair<std::string, std::unique_ptr<Agent>>> planners;  // label, agent
   for (const DemoAgent& a : agents)
-    if (!a.checkpoint.empty()) planners.push_back(make_agent(a.name, a.checkpoint));
-  const std::vector<uint32_t> colours = {0x1f77b4, 0xd62728, 0x9467bd};
+    if (!a.checkpoint.empty()) planners.emplace_back(a.label, make_agent(a.agent, a.checkpoint));
+  const std::vector<uint32_t> colours = {0x1f77b4, 0xff7f0e, 0xd62728, 0x9467bd};
   std::vector<std::string> files;
   const std::vector<std::string> tokens = data.scene_tokens("test");
   for (int i = 0; i < count && !tokens.empty(); ++i) {
@@ -90,9 +93,9 @@ std::vector<std::string> scene_figures(const std::string& out, const Dataset& da
     const Scene scene = data.scene(token, sensors);
     std::vector<BevTrajectory> extra;
     for (size_t k = 0; k < planners.size(); ++k) try {
-        extra.push_back({plan_scene(*planners[k], scene), planners[k]->name(), colours[k % colours.size()]});
+        extra.push_back({plan_scene(*planners[k].second, scene), planners[k].first, colours[k % colours.size()]});
       } catch (const Error& e) {  // a text answer without a trajectory: the figure goes without it
-        spdlog::warn("figure of scene {}: no {} plan: {}", token, planners[k]->name(), e.what());
+        spdlog::warn("figure of scene {}: no {} plan: {}", token, planners[k].first, e.what());
       }
     files.push_back("figures/scene-" + token + ".png");
     write_png(out + "/" + files.back(), render_scene_figure(scene, {}, extra));
@@ -102,10 +105,12 @@ std::vector<std::string> scene_figures(const std::string& out, const Dataset& da
 
 void write_report(const std::string& out, const std::string& data_path, const std::vector<DemoAgent>& agents,
                   const WorldTrainReport& world, int figures) {
-  std::string md = "# sgdrive demo\n\nData: `" + data_path + "`, test split. Scores × 100 (NAVSIM's sub-scores).\n";
+  std::string md = "# sgdrive demo\n\nData: `" + data_path + "`, test split. Scores × 100 (NAVSIM's sub-scores). "
+                   "`sgdrive_il`: the planner after stage 2 (imitation); `sgdrive`: after stage 3 (RL on the PDM "
+                   "score); `sgdrive_text`: the stage-1 model's own text trajectory.\n";
   for (const std::string metric : {"pdms", "epdms"}) {
     std::vector<ScoreEntry> entries;
-    for (const DemoAgent& a : agents) entries.push_back({a.name, eval_path(out, a.name, metric)});
+    for (const DemoAgent& a : agents) entries.push_back({a.label, eval_path(out, a.label, metric)});
     for (ScoreEntry& e : entries) e.summary_path = fs::path(e.summary_path).replace_extension(".json").string();
     md += "\n## " + std::string(metric == "pdms" ? "PDMS (NAVSIM v1.1)" : "EPDMS (NAVSIM v2)") + "\n\n" +
           score_table(entries) + "\n";
@@ -127,6 +132,7 @@ void write_report(const std::string& out, const std::string& data_path, const st
                  {"text", "occ", "occ_future", "agent", "agent_future", "goal"}, true) +
         ")\n";
   md += "![stage 2](" + plot_run(out, runs + "/planner/log.jsonl", "stage2", {"epsilon"}, true) + ")\n";
+  md += "![stage 3](" + plot_run(out, runs + "/rft/log.jsonl", "stage3", {"pdms"}, false, "rollout PDMS") + ")\n";
   md += "\n## Scenes\n\nThe log's future (green) and each learned agent's plan.\n\n";
   const Dataset data(data_path);
   for (const std::string& file : scene_figures(out, data, agents, figures)) md += "![scene](" + file + ")\n";
@@ -177,16 +183,31 @@ void run_demo(const DemoRequest& request) {
   fmt::print("planner: {} steps, final loss {:.4f}, test L1 {:.3f}\n", planner_report.planner.steps,
              planner_report.planner.final_loss, planner_report.planner.eval_l1);
 
-  step(5, "evaluate every agent on the test split (PDMS and EPDMS)");
-  const std::vector<DemoAgent> agents = {{"human", ""},         {"constant_velocity", ""}, {"ego_mlp", mlp.out},
-                                         {"pdm_closed", ""},    {"sgdrive", planner.out},  {"sgdrive_text", world.out}};
-  for (const DemoAgent& a : agents)  // one plan per scene, scored with both metrics
-    run_evaluate({data, "test", a.name, a.checkpoint, {"pdms", "epdms"}, eval_path(out, a.name), request.threads});
+  step(5, "SGDrive stage 3 (DiffGRPO: the planner rewarded by the PDM score of its rollouts)");
+  RftOptions rft;
+  rft.planner_run = planner.out;
+  rft.data = data;
+  rft.out = runs + "/rft";
+  rft.resume = true;
+  rft.threads = request.threads;
+  const RftReport rft_report = train_rft(rft);
+  fmt::print("stage 3: {} steps, rollout PDMS {:.4f} (last step)\n", rft_report.steps, rft_report.final_reward);
 
-  step(6, "report");
+  step(6, "evaluate every agent on the test split (PDMS and EPDMS)");
+  const std::vector<DemoAgent> agents = {{"human", "human", ""},
+                                         {"constant_velocity", "constant_velocity", ""},
+                                         {"ego_mlp", "ego_mlp", mlp.out},
+                                         {"pdm_closed", "pdm_closed", ""},
+                                         {"sgdrive_il", "sgdrive", planner.out},
+                                         {"sgdrive", "sgdrive", rft.out},
+                                         {"sgdrive_text", "sgdrive_text", world.out}};
+  for (const DemoAgent& a : agents)  // one plan per scene, scored with both metrics
+    run_evaluate({data, "test", a.agent, a.checkpoint, {"pdms", "epdms"}, eval_path(out, a.label), request.threads});
+
+  step(7, "report");
   write_report(out, data, agents, world_report, request.figures);
 
-  step(7, "summary");
+  step(8, "summary");
   fmt::print("data set:  {}\nruns:      {}\nreport:    {}/report.md\n", data, runs, out);
 }
 
@@ -196,7 +217,7 @@ void add_demo(CLI::App& app) {
   auto request = std::make_shared<DemoRequest>();
   CLI::App* cmd = app.add_subcommand(
       "demo", "The main job on the embedded default data: generate the tiny synthetic data set, train the ego-status "
-              "MLP, SGDrive stage 1 and stage 2, evaluate human, constant velocity, ego MLP, PDM-Closed and SGDrive "
+              "MLP, SGDrive stages 1, 2 and 3, evaluate human, constant velocity, ego MLP, PDM-Closed and SGDrive "
               "(PDMS, EPDMS) and write OUT/report.md. A rerun continues where a stopped one ended.");
   cmd->add_option("--out", request->out, "Output folder")->capture_default_str();
   cmd->add_option("--preset", request->preset, "tiny (about 15 min on 2 cores) or bench (longer training: the README's figures)")

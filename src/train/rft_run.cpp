@@ -170,11 +170,12 @@ Rewards score_rollouts(const torch::Tensor& trajectories, const std::vector<cons
 RftReport train_rft(const RftOptions& options) {
   use_one_intra_op_thread();
   const std::string world_run = world_run_of(options.planner_run);
-  link_world_run(options.out, world_run);  // the agent of RUN3 reads the same VLM as RUN2's
-  link_planner_run(options.out, options.planner_run);
+  fs::create_directories(options.out);
   std::string where;
   const std::string config_json = rft_config_json(options, world_run, where);
   const RftRunConfig config = parse_rft_config(config_json, where);
+  link_world_run(options.out, world_run);  // the agent of RUN3 reads the same VLM as RUN2's
+  link_planner_run(options.out, options.planner_run);
 
   const QueryCache cache((fs::path(options.planner_run) / ("cache-" + options.split)).string());
   RftReport report;

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # sgdrive demo end to end on a mini world with very short training (issue 6): every step runs,
-# the report holds both score tables with all six agents and links figures that exist, and a
+# the report holds both score tables with all seven agents and links figures that exist, and a
 # rerun continues from the finished runs and reproduces the same scores.
 set -eu
 sgdrive=$1
@@ -12,14 +12,14 @@ demo=("$sgdrive" demo --data "$tmp/mini.sqlite" --config "$tmp/run.json" --out "
 SGDRIVE_QUIET=1 "${demo[@]}" >"$tmp/log"
 grep -q "report:    $tmp/demo/report.md" "$tmp/log"
 report=$tmp/demo/report.md
-for agent in human constant_velocity ego_mlp pdm_closed sgdrive sgdrive_text; do
+for agent in human constant_velocity ego_mlp pdm_closed sgdrive_il sgdrive sgdrive_text; do
   [ "$(grep -c "^| $agent " "$report")" -eq 2 ] || { echo "$agent: not in both tables"; cat "$report"; exit 1; }
 done
 # Every linked figure exists and is a PNG.
 grep -o '([^()]*\.png)' "$report" | tr -d '()' | while read -r f; do
   [ "$(head -c 4 "$tmp/demo/$f" | od -An -tx1 | tr -d ' \n')" = "89504e47" ] || { echo "bad figure $f"; exit 1; }
 done
-[ "$(grep -c '\.png)' "$report")" -ge 6 ]  # 4 training curves + 2 scenes
+[ "$(grep -c '\.png)' "$report")" -ge 7 ]  # 5 training curves + 2 scenes
 # One CSV row per test scene for SGDrive, as for the human.
 tests=$("$sgdrive" info --data "$tmp/mini.sqlite" --list test | wc -l)
 [ "$tests" -gt 0 ] && [ "$(($(wc -l <"$tmp/demo/eval/sgdrive-pdms.csv") - 1))" -eq "$tests" ]

@@ -20,6 +20,7 @@ write_short_run_config() {
 {"base": "tiny", "features": {"num_frames": 1},
  "stage1a": {"steps": 1, "batch_size": 2, "warmup_steps": 1, "log_interval": 1},
  "stage1b": {"steps": 2, "batch_size": 2, "warmup_steps": 1, "log_interval": 1},
- "stage2": {"train": {"epochs": 2, "warmup_steps": 1, "log_interval": 1}}}
+ "stage2": {"train": {"epochs": 2, "warmup_steps": 1, "log_interval": 1}},
+ "stage3": {"train": {"steps": 3, "batch_size": 2, "log_interval": 1}, "rft": {"group_size": 4}}}
 JSON
 }

@@ -141,6 +141,7 @@ TEST_F(Stage3, BadConfigsAreErrors) {
   EXPECT_THROW(train_rft(options("bad4", R"({"reward_weights": {"ego_progress": 0, "time_to_collision": 0,
                                                                  "comfort": 0}})")),
                Error);
+  EXPECT_FALSE(fs::exists(path("bad3/world.json")));  // a bad config leaves no run behind
   RftOptions elsewhere = options("bad5", kShort);
   elsewhere.planner_run = path("missing");
   EXPECT_THROW(train_rft(elsewhere), Error);
