@@ -9,6 +9,7 @@
 
 #include <filesystem>
 
+#include "cli/ablations.h"
 #include "cli/commands.h"
 #include "common/atomic_file.h"
 #include "common/error.h"
@@ -35,15 +36,18 @@ struct DemoRequest {
   std::string config;           // an SGDrive run config (configs/sgdrive/ name or file) instead of the preset's
   int threads = 0;
   int figures = 3;
+  bool ablations = false;       // run the §11 ablations (always with the bench preset)
 };
 
-// What a demo preset runs: the world preset and the SGDrive run config (configs/sgdrive/).
+// What a demo preset runs: the world preset, the SGDrive run config (configs/sgdrive/) and
+// whether the ablations of §11 follow.
 struct DemoPlan {
   std::string world, sgdrive;
+  bool ablations = false;
 };
 DemoPlan demo_plan(const std::string& preset) {
-  if (preset == "tiny") return {"tiny", "tiny"};
-  if (preset == "bench") return {"tiny", "tiny-bench"};
+  if (preset == "tiny") return {"tiny", "tiny", false};
+  if (preset == "bench") return {"tiny", "tiny-bench", true};
   fail("--preset '{}': expected tiny or bench", preset);
 }
 
@@ -54,7 +58,7 @@ struct DemoAgent {
 };
 
 void step(int index, const std::string& what) {
-  fmt::print("\n== {}/8 {}\n", index, what);
+  fmt::print("\n== {}/9 {}\n", index, what);
   std::fflush(stdout);  // seen at once through a pipe (tee, CI logs)
 }
 
@@ -103,8 +107,21 @@ std::vector<std::string> scene_figures(const std::string& out, const Dataset& da
   return files;
 }
 
+// The ablation tables: the stage-2 agent of the demo, then one row per switch.
+std::string ablation_tables(const std::string& out, const std::vector<AblationResult>& ablations) {
+  std::string md = "\n## Ablations (sgdrive.md §11), stage 2\n\nEach switch retrains what it changes (stage 1 "
+                   "too for `mask_mode`) and is scored like `sgdrive_il`.\n";
+  for (const std::string metric : {"pdms", "epdms"}) {
+    std::vector<ScoreEntry> entries = {{"sgdrive_il (as configured)", eval_path(out, "sgdrive_il", metric)}};
+    for (const AblationResult& a : ablations) entries.push_back({a.label, metric_out_path(a.eval_csv, metric)});
+    for (ScoreEntry& e : entries) e.summary_path = fs::path(e.summary_path).replace_extension(".json").string();
+    md += "\n### " + std::string(metric == "pdms" ? "PDMS" : "EPDMS") + "\n\n" + score_table(entries) + "\n";
+  }
+  return md;
+}
+
 void write_report(const std::string& out, const std::string& data_path, const std::vector<DemoAgent>& agents,
-                  const WorldTrainReport& world, int figures) {
+                  const WorldTrainReport& world, const std::vector<AblationResult>& ablations, int figures) {
   std::string md = "# sgdrive demo\n\nData: `" + data_path + "`, test split. Scores × 100 (NAVSIM's sub-scores). "
                    "`sgdrive_il`: the planner after stage 2 (imitation); `sgdrive`: after stage 3 (RL on the PDM "
                    "score); `sgdrive_text`: the stage-1 model's own text trajectory.\n";
@@ -115,6 +132,7 @@ void write_report(const std::string& out, const std::string& data_path, const st
     md += "\n## " + std::string(metric == "pdms" ? "PDMS (NAVSIM v1.1)" : "EPDMS (NAVSIM v2)") + "\n\n" +
           score_table(entries) + "\n";
   }
+  if (!ablations.empty()) md += ablation_tables(out, ablations);
   md += "\n## Stage-1 world heads on the test split\n\nModel vs trivial baselines (all-free occupancy, no "
         "detections, the train split's mean goal).\n\n";
   std::map<std::string, double> model, baseline;
@@ -204,10 +222,18 @@ void run_demo(const DemoRequest& request) {
   for (const DemoAgent& a : agents)  // one plan per scene, scored with both metrics
     run_evaluate({data, "test", a.agent, a.checkpoint, {"pdms", "epdms"}, eval_path(out, a.label), request.threads});
 
-  step(7, "report");
-  write_report(out, data, agents, world_report, request.figures);
+  std::vector<AblationResult> ablations;
+  if (plan.ablations || request.ablations) {
+    step(7, "ablations (sgdrive.md §11)");
+    ablations = run_ablations({out, data, world.out, planner.out, request.threads});
+  } else {
+    step(7, "ablations: skipped (--ablations or --preset bench runs them)");
+  }
 
-  step(8, "summary");
+  step(8, "report");
+  write_report(out, data, agents, world_report, ablations, request.figures);
+
+  step(9, "summary");
   fmt::print("data set:  {}\nruns:      {}\nreport:    {}/report.md\n", data, runs, out);
 }
 
@@ -230,6 +256,9 @@ void add_demo(CLI::App& app) {
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();
   cmd->add_option("--figures", request->figures, "Test scenes to draw")->check(CLI::Range(0, 100))->capture_default_str();
+  cmd->add_flag("--ablations", request->ablations,
+                "Also run the paper's ablations (mask_mode, init_mode, condition_groups, fusion_mode; on by default "
+                "with --preset bench) and add their tables to the report");
   cmd->callback([request] { run_demo(*request); });
 }
 

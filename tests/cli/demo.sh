@@ -1,19 +1,24 @@
 #!/usr/bin/env bash
-# sgdrive demo end to end on a mini world with very short training (issue 6): every step runs,
-# the report holds both score tables with all seven agents and links figures that exist, and a
-# rerun continues from the finished runs and reproduces the same scores.
+# sgdrive demo end to end on a mini world with very short training (issue 6): every step runs
+# (the ablations too), the report holds both score tables with all seven agents and both ablation
+# tables with every switch, links figures that exist, and a rerun continues from the finished runs
+# and reproduces the same scores.
 set -eu
 sgdrive=$1
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
 source "$(dirname "$0")/mini_world.bash"
 make_mini_world "$sgdrive" 11 "$tmp/mini.sqlite"
 write_short_run_config "$tmp/run.json"
-demo=("$sgdrive" demo --data "$tmp/mini.sqlite" --config "$tmp/run.json" --out "$tmp/demo" --threads 2 --figures 2)
+demo=("$sgdrive" demo --data "$tmp/mini.sqlite" --config "$tmp/run.json" --out "$tmp/demo" --threads 2 --figures 2 --ablations)
 SGDRIVE_QUIET=1 "${demo[@]}" >"$tmp/log"
 grep -q "report:    $tmp/demo/report.md" "$tmp/log"
 report=$tmp/demo/report.md
 for agent in human constant_velocity ego_mlp pdm_closed sgdrive_il sgdrive sgdrive_text; do
   [ "$(grep -c "^| $agent " "$report")" -eq 2 ] || { echo "$agent: not in both tables"; cat "$report"; exit 1; }
+done
+for switch in "mask_mode=causal" "init_mode=gaussian" "condition_groups=goal" "condition_groups=current" \
+              "fusion_mode=concat (16 blocks)" "fusion_mode=progressive (16 blocks)" "fusion_mode=dedicated (16 blocks)"; do
+  [ "$(grep -cF "| $switch |" "$report")" -eq 2 ] || { echo "ablation $switch: not in both tables"; cat "$report"; exit 1; }
 done
 # Every linked figure exists and is a PNG.
 grep -o '([^()]*\.png)' "$report" | tr -d '()' | while read -r f; do
