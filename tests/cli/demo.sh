@@ -14,7 +14,8 @@ SGDRIVE_QUIET=1 "${demo[@]}" >"$tmp/log"
 grep -q "report:    $tmp/demo/report.md" "$tmp/log"
 report=$tmp/demo/report.md
 for agent in human constant_velocity ego_mlp pdm_closed sgdrive_il sgdrive sgdrive_text; do
-  [ "$(grep -c "^| $agent " "$report")" -eq 2 ] || { echo "$agent: not in both tables"; cat "$report"; exit 1; }
+  [ "$(grep -cE "^\| $agent( \([0-9]+ of [0-9]+ scenes scored\))? \|" "$report")" -eq 2 ] ||
+    { echo "$agent: not in both tables"; cat "$report"; exit 1; }
 done
 for switch in "mask_mode=causal" "init_mode=gaussian" "condition_groups=goal" "condition_groups=current" \
               "fusion_mode=concat (16 blocks)" "fusion_mode=progressive (16 blocks)" "fusion_mode=dedicated (16 blocks)"; do
