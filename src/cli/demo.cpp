@@ -69,6 +69,11 @@ std::string eval_path(const std::string& out, const std::string& label, const st
   return metric_out_path(eval_path(out, label), metric);
 }
 
+// A score-table row: `label` and the summary JSON beside the metric's CSV.
+ScoreEntry score_entry(const std::string& label, const std::string& csv) {
+  return {label, fs::path(csv).replace_extension(".json").string()};
+}
+
 // The training curves of one run log as a PNG; returns its file name inside OUT/figures.
 std::string plot_run(const std::string& out, const std::string& log, const std::string& name,
                      const std::vector<std::string>& keys, bool log_y, const std::string& y_label = "loss") {
@@ -112,9 +117,8 @@ std::string ablation_tables(const std::string& out, const std::vector<AblationRe
   std::string md = "\n## Ablations (sgdrive.md §11), stage 2\n\nEach switch retrains what it changes (stage 1 "
                    "too for `mask_mode`) and is scored like `sgdrive_il`.\n";
   for (const std::string metric : {"pdms", "epdms"}) {
-    std::vector<ScoreEntry> entries = {{"sgdrive_il (as configured)", eval_path(out, "sgdrive_il", metric)}};
-    for (const AblationResult& a : ablations) entries.push_back({a.label, metric_out_path(a.eval_csv, metric)});
-    for (ScoreEntry& e : entries) e.summary_path = fs::path(e.summary_path).replace_extension(".json").string();
+    std::vector<ScoreEntry> entries = {score_entry("sgdrive_il (as configured)", eval_path(out, "sgdrive_il", metric))};
+    for (const AblationResult& a : ablations) entries.push_back(score_entry(a.label, metric_out_path(a.eval_csv, metric)));
     md += "\n### " + std::string(metric == "pdms" ? "PDMS" : "EPDMS") + "\n\n" + score_table(entries) + "\n";
   }
   return md;
@@ -127,8 +131,7 @@ void write_report(const std::string& out, const std::string& data_path, const st
                    "score); `sgdrive_text`: the stage-1 model's own text trajectory.\n";
   for (const std::string metric : {"pdms", "epdms"}) {
     std::vector<ScoreEntry> entries;
-    for (const DemoAgent& a : agents) entries.push_back({a.label, eval_path(out, a.label, metric)});
-    for (ScoreEntry& e : entries) e.summary_path = fs::path(e.summary_path).replace_extension(".json").string();
+    for (const DemoAgent& a : agents) entries.push_back(score_entry(a.label, eval_path(out, a.label, metric)));
     md += "\n## " + std::string(metric == "pdms" ? "PDMS (NAVSIM v1.1)" : "EPDMS (NAVSIM v2)") + "\n\n" +
           score_table(entries) + "\n";
   }

@@ -7,7 +7,6 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 
-#include "common/atomic_file.h"
 #include "common/config.h"
 #include "common/error.h"
 #include "common/parallel.h"
@@ -91,27 +90,15 @@ std::string rft_config_json(const RftOptions& o, const std::string& world_run, s
   where = stage_config_path(o.config_path, o.out, world_run, "stage3", /*optional=*/true);
   nlohmann::json json = read_json_file(where);
   require(json.is_object(), "{}: expected a JSON object", where);
-  const std::string stage2_where = latest_checkpoint(o.planner_run) + "/config.json";
-  const nlohmann::json stage2 = parse_json(checkpoint_config(latest_checkpoint(o.planner_run)), stage2_where);
+  const std::string stage2_checkpoint = latest_checkpoint(o.planner_run);
+  const std::string stage2_where = stage2_checkpoint + "/config.json";
+  const nlohmann::json stage2 = parse_json(checkpoint_config(stage2_checkpoint), stage2_where);
   for (const char* key : {"planner_preset", "planner"}) {
     require(!json.contains(key) || (stage2.contains(key) && json[key] == stage2[key]),
             "{}: field '{}' differs from the stage-2 run's ({}); the planner is that run's", where, key, stage2_where);
     if (stage2.contains(key)) json[key] = stage2[key];
   }
   return json.dump(2) + "\n";
-}
-
-// RUN3/planner.json names the stage-2 run; a rerun must start from the same one.
-void link_planner_run(const std::string& out, const std::string& planner_run) {
-  const std::string path = (fs::path(out) / "planner.json").string();
-  const std::string absolute = fs::absolute(planner_run).lexically_normal().string();
-  if (!fs::exists(path)) {
-    write_file_atomic(path, nlohmann::json{{"planner_run", absolute}}.dump(2) + "\n");
-    return;
-  }
-  const nlohmann::json json = read_json_file(path);
-  require(json.value("planner_run", "") == absolute, "{}: the run starts from the stage-2 run {}, not {}", path,
-          json.value("planner_run", ""), absolute);
 }
 
 // The reward's metric cache of every scene of the query cache (§9.4: the scene's metric cache,
@@ -175,7 +162,7 @@ RftReport train_rft(const RftOptions& options) {
   const std::string config_json = rft_config_json(options, world_run, where);
   const RftRunConfig config = parse_rft_config(config_json, where);
   link_world_run(options.out, world_run);  // the agent of RUN3 reads the same VLM as RUN2's
-  link_planner_run(options.out, options.planner_run);
+  link_run(options.out, "planner.json", "planner_run", options.planner_run);  // a rerun starts from the same one
 
   const QueryCache cache((fs::path(options.planner_run) / ("cache-" + options.split)).string());
   RftReport report;

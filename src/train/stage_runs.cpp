@@ -11,23 +11,30 @@ namespace sgdrive {
 
 namespace fs = std::filesystem;
 
-std::string world_run_of(const std::string& planner_run) {
-  const std::string path = (fs::path(planner_run) / "world.json").string();
+std::string linked_run(const std::string& run, const std::string& file, const std::string& key) {
+  const std::string path = (fs::path(run) / file).string();
   const nlohmann::json json = read_json_file(path);
-  require(json.is_object() && json.contains("world_run") && json["world_run"].is_string(),
-          "{}: expected {{\"world_run\": \"<stage-1 run folder>\"}}", path);
-  return json["world_run"].get<std::string>();
+  require(json.is_object() && json.contains(key) && json[key].is_string(), "{}: expected {{\"{}\": \"<run folder>\"}}",
+          path, key);
+  return json[key].get<std::string>();
 }
 
-void link_world_run(const std::string& out, const std::string& world_run) {
+void link_run(const std::string& out, const std::string& file, const std::string& key, const std::string& linked) {
   fs::create_directories(out);
-  const std::string absolute = fs::absolute(world_run).lexically_normal().string();
-  if (fs::exists(fs::path(out) / "world.json")) {
-    require(world_run_of(out) == absolute, "{}: the run was trained on the stage-1 run {}, not {}", out,
-            world_run_of(out), absolute);
+  const std::string absolute = fs::absolute(linked).lexically_normal().string();
+  if (fs::exists(fs::path(out) / file)) {
+    const std::string existing = linked_run(out, file, key);
+    require(existing == absolute, "{}: the run was started from {}, not {}", (fs::path(out) / file).string(), existing,
+            absolute);
     return;
   }
-  write_file_atomic((fs::path(out) / "world.json").string(), nlohmann::json{{"world_run", absolute}}.dump(2) + "\n");
+  write_file_atomic((fs::path(out) / file).string(), nlohmann::json{{key, absolute}}.dump(2) + "\n");
+}
+
+std::string world_run_of(const std::string& planner_run) { return linked_run(planner_run, "world.json", "world_run"); }
+
+void link_world_run(const std::string& out, const std::string& world_run) {
+  link_run(out, "world.json", "world_run", world_run);
 }
 
 std::string stage_config_path(const std::string& given, const std::string& out, const std::string& world_run,

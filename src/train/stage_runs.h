@@ -7,10 +7,17 @@
 
 namespace sgdrive {
 
+// The run folder that RUN/<file> names under `key` ({"<key>": "<folder>"}).
+std::string linked_run(const std::string& run, const std::string& file, const std::string& key);
+
+// Writes OUT/<file> naming `linked` (absolute) under `key`, or checks that the one there names it:
+// a rerun must start from the same run.
+void link_run(const std::string& out, const std::string& file, const std::string& key, const std::string& linked);
+
 // The stage-1 run of a planner run folder (RUN/world.json).
 std::string world_run_of(const std::string& planner_run);
 
-// Writes OUT/world.json naming `world_run` (absolute), or checks that the one there names it.
+// Writes OUT/world.json naming `world_run`, or checks that the one there names it.
 void link_world_run(const std::string& out, const std::string& world_run);
 
 // The config file of a stage run: `given` when set, else OUT/<section>.json, written once from
