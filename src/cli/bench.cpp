@@ -1,10 +1,12 @@
 // sgdrive bench: throughput and latency figures (DESIGN.md). `bench vlm`: the InternVL3 network
-// with random weights; `bench plan`: one SGDrive inference frame, stage by stage (sgdrive.md §10).
+// with random weights; `bench plan`: one SGDrive inference frame, stage by stage (sgdrive.md §10);
+// `bench train`: one stage-1b training step, its time and memory.
 #include <memory>
 
 #include "cli/commands.h"
 #include "model/sgdrive_bench.h"
 #include "model/vlm/bench.h"
+#include "train/train_bench.h"
 
 namespace sgdrive::cli {
 
@@ -48,6 +50,32 @@ void add_bench(CLI::App& app) {
   cmd->add_option("--out", plan->out, "Write the figures as JSON here");
   cmd->callback([plan] {
     int status = run_plan_bench(*plan);
+    if (status != 0) throw CLI::RuntimeError(status);
+  });
+
+  auto train = std::make_shared<TrainBenchOptions>();
+  cmd = bench->add_subcommand("train", "One SGDrive stage-1b training step with random weights and a synthetic batch "
+                                       "on the CPU: forward, backward and AdamW seconds, parameter-state GB, peak RSS. "
+                                       "--llm-layers truncates the LLM so a model too large for the machine can be "
+                                       "measured at two depths and extended per layer");
+  cmd->add_option("--config", train->config, "SGDrive run config: tiny, sgdrive-2b or a JSON file")->capture_default_str();
+  cmd->add_option("--threads", train->threads, "Intra-op threads (0 = one, as training runs; OpenBLAS uses every core)");
+  cmd->add_option("--steps", train->steps, "Training steps (the first warms up; the fastest other one is shown)")
+      ->capture_default_str();
+  cmd->add_option("--batch-size", train->batch_size, "Samples per step (0 = the config's stage1b.batch_size)")
+      ->capture_default_str();
+  cmd->add_option("--tiles-per-frame", train->tiles_per_frame,
+                  "Tiles per camera frame (0 = the config's tiling of a 1920x1080 frame)")->capture_default_str();
+  cmd->add_option("--text-tokens", train->text_tokens, "Prompt tokens that are neither image rows nor queries")
+      ->capture_default_str();
+  cmd->add_option("--answer-tokens", train->answer_tokens, "Labelled answer tokens (the trajectory text)")
+      ->capture_default_str();
+  cmd->add_option("--llm-layers", train->llm_layers, "Run the first N decoder layers only (0 = all)")
+      ->capture_default_str();
+  cmd->add_option("--seed", train->seed, "Seed of the random weights and inputs");
+  cmd->add_option("--out", train->out, "Write the figures as JSON here");
+  cmd->callback([train] {
+    int status = run_train_bench(*train);
     if (status != 0) throw CLI::RuntimeError(status);
   });
 }

@@ -6,8 +6,8 @@
 #include "common/atomic_file.h"
 #include "common/error.h"
 #include "common/presets.h"
-#include "common/rng.h"
 #include "model/planner/sgdrive_planner.h"
+#include "model/synthetic_prompt.h"
 #include "model/torch_threads.h"
 #include "model/vlm/bench.h"
 #include "model/vlm/image_preprocess.h"
@@ -52,40 +52,6 @@ InferenceConfig load_inference_config(const std::string& name_or_path) {
           "{}: the LLM width {}, the world model's {} and the planner's cond_dim {} differ", preset.where,
           c.vlm.llm.hidden, c.world.hidden, c.planner.cond_dim);
   return c;
-}
-
-// The special ids of the synthetic prompt: the top of the vocabulary (with random weights every id
-// costs the same); text and delimiters are drawn below them.
-struct PromptIds {
-  int64_t image_context, world, dream, text_end;
-  explicit PromptIds(int64_t vocab) : image_context(vocab - 1), world(vocab - 2), dream(vocab - 3), text_end(vocab - 3) {}
-};
-
-// A prompt in the §2.5 / §4.1 layout, where `text_tokens` counts every token that is neither an
-// image row nor a query (text and delimiters alike): text, per frame
-// <img> IMG_CONTEXT × image_tokens </img>, <world> occ agent goal </world>, <dream> occ_f agent_f
-// </dream>, then the 5-token assistant header (<|im_end|> \n <|im_start|> assistant \n).
-std::vector<int64_t> synthetic_prompt(int frames, int64_t image_tokens, const QueryCounts& queries,
-                                      int text_tokens, const PromptIds& special, uint64_t seed) {
-  const int delimiters = 2 * frames + 2 + (queries.dream_world ? 2 : 0), header = 5;
-  require(text_tokens > delimiters + header, "--text-tokens {}: needs more than the {} delimiter and header tokens",
-          text_tokens, delimiters + header);
-  Rng rng(seed);
-  std::vector<int64_t> ids;
-  auto text = [&](int n) {
-    for (int i = 0; i < n; ++i) ids.push_back(rng.integer(0, special.text_end - 1));
-  };
-  auto block = [&](int64_t id, int64_t n) {  // a delimiter, n × id, a delimiter
-    text(1);
-    ids.insert(ids.end(), size_t(n), id);
-    text(1);
-  };
-  text(text_tokens - delimiters - header);
-  for (int f = 0; f < frames; ++f) block(special.image_context, image_tokens);
-  block(special.world, queries.world_tokens());
-  if (queries.dream_world) block(special.dream, queries.dream_tokens());
-  text(header);
-  return ids;
 }
 
 // Matmul FLOPs (2 per multiply-add) of the §4.2 encoder over S visual tokens: per bank of Q

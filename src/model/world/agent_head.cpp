@@ -30,14 +30,33 @@ AgentHeadImpl::AgentHeadImpl(int64_t d, const AgentHeadConfig& c) : config_(c) {
   state_mlp = register_module("state_mlp", relu_mlp(d, c.state_hidden, kBoxDims));
   class_mlp = register_module("class_mlp", relu_mlp(d, c.class_hidden, kAgentClasses));
   init_world_weights(*this);
+  if (c.anchor_rings > 0) {
+    // Query q = ring · bearings + bearing; ring and bearing at their cells' middles.
+    const torch::Tensor index = torch::arange(c.anchor_rings * c.anchor_bearings, torch::kFloat32);
+    const torch::Tensor ring = torch::floor(index / c.anchor_bearings), bearing = index - ring * c.anchor_bearings;
+    const double fov = c.anchor_fov_deg * M_PI / 180;
+    anchor_range = register_buffer("anchor_range", (ring + 0.5) * (c.x_max / c.anchor_rings));
+    anchor_bearing = register_buffer("anchor_bearing", (bearing + 0.5) * (fov / c.anchor_bearings) - fov / 2);
+  }
+}
+
+torch::Tensor AgentHeadImpl::centre(const torch::Tensor& raw) const {
+  const torch::Tensor u = torch::tanh(raw.narrow(2, 0, 2));
+  if (!anchor_range.defined())
+    return torch::stack({(u.select(2, 0) + 1) / 2 * config_.x_max, u.select(2, 1) * config_.y_max}, 2);
+  const double cell_range = config_.x_max / config_.anchor_rings;
+  const double cell_bearing = config_.anchor_fov_deg * M_PI / 180 / config_.anchor_bearings;
+  const torch::Tensor range = anchor_range + u.select(2, 0) * cell_range;
+  const torch::Tensor bearing = anchor_bearing + u.select(2, 1) * cell_bearing;
+  return torch::stack({range * torch::cos(bearing), range * torch::sin(bearing)}, 2);
 }
 
 AgentPrediction AgentHeadImpl::forward(const torch::Tensor& tokens) {
   const torch::Tensor raw = state_mlp->forward(tokens);
-  const torch::Tensor x = (torch::tanh(raw.select(2, 0)) + 1) / 2 * config_.x_max;
-  const torch::Tensor y = torch::tanh(raw.select(2, 1)) * config_.y_max;
+  const int64_t anchors = anchor_range.defined() ? anchor_range.size(0) : 0;
+  require(anchors == 0 || raw.size(1) == anchors, "agent head: {} agent tokens for {} anchors", raw.size(1), anchors);
   const torch::Tensor yaw = torch::tanh(raw.select(2, 6)) * M_PI;
-  return {class_mlp->forward(tokens), torch::cat({x.unsqueeze(2), y.unsqueeze(2), raw.narrow(2, 2, 4), yaw.unsqueeze(2)}, 2)};
+  return {class_mlp->forward(tokens), torch::cat({centre(raw), raw.narrow(2, 2, 4), yaw.unsqueeze(2)}, 2)};
 }
 
 AgentTruth agent_truth(const std::vector<AgentTarget>& targets) {

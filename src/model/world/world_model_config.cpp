@@ -87,7 +87,12 @@ void read_config(ConfigReader& r, AgentHeadConfig& c) {
   r.get("class_hidden", c.class_hidden);
   r.get("x_max", c.x_max, 1e-3, 1e4);
   r.get("y_max", c.y_max, 1e-3, 1e4);
+  r.get("anchor_rings", c.anchor_rings, 0, 1024);
+  r.get("anchor_bearings", c.anchor_bearings, 0, 1024);
+  r.get("anchor_fov_deg", c.anchor_fov_deg, 1e-3, 180.0);
   r.finish();
+  require((c.anchor_rings == 0) == (c.anchor_bearings == 0),
+          "{}: fields 'anchor_rings' and 'anchor_bearings' must both be 0 (no anchors) or both positive", r.where());
   for (const auto* widths : {&c.state_hidden, &c.class_hidden})
     for (int w : *widths) require(w >= 1, "{}: hidden widths must be positive (got {})", r.where(), w);
 }
@@ -145,6 +150,10 @@ void read_config(ConfigReader& r, WorldModelConfig& c) {
   require(c.queries.occ == 0 || c.queries.occ == c.occupancy.tokens(),
           "{}: queries.occ_tokens {} must be occupancy.token_grid² = {} (or 0 to disable the scene group)", at,
           c.queries.occ, c.occupancy.tokens());
+  const int anchors = c.agent.anchor_rings * c.agent.anchor_bearings;
+  require(anchors == 0 || anchors == c.queries.agent,
+          "{}: agent.anchor_rings × anchor_bearings = {} must equal queries.agent_tokens {} (one anchor per query)", at,
+          anchors, c.queries.agent);
 }
 
 WorldModelConfig load_world_model_config(const std::string& name_or_path) {
