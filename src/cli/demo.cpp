@@ -136,14 +136,16 @@ void write_report(const std::string& out, const std::string& data_path, const st
           score_table(entries) + "\n";
   }
   if (!ablations.empty()) md += ablation_tables(out, ablations);
-  md += "\n## Stage-1 world heads on the test split\n\nModel vs trivial baselines (all-free occupancy, no "
-        "detections, the train split's mean goal).\n\n";
-  std::map<std::string, double> model, baseline;
+  md += "\n## Stage-1 world heads on the test split\n\nModel vs the trivial baseline (all-free occupancy, no "
+        "detections, the train split's mean goal) and the train prior (each voxel occupied where at least half "
+        "of the train grids are, no detections, the mean goal).\n\n";
+  std::map<std::string, double> model, baseline, prior;
   for (const auto& [name, value] : world.evaluation) {
     if (name.rfind("baseline_", 0) == 0) baseline[name.substr(9)] = value;
+    else if (name.rfind("prior_", 0) == 0) prior[name.substr(6)] = value;
     else model[name] = value;
   }
-  md += figures_table({{"SGDrive stage 1", model}, {"trivial baseline", baseline}}) + "\n";
+  md += figures_table({{"SGDrive stage 1", model}, {"trivial baseline", baseline}, {"train prior", prior}}) + "\n";
   md += "\n## Training curves\n\n";
   const std::string runs = out + "/runs";
   md += "![ego-mlp](" + plot_run(out, runs + "/ego_mlp/log.jsonl", "ego_mlp", {"loss"}, false) + ")\n";

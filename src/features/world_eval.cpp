@@ -229,6 +229,33 @@ Vec2 mean_goal(const std::vector<Vec2>& goals) {
   return sum / double(goals.size());
 }
 
+OccupancyGrid majority_occupancy(const std::vector<const OccupancyGrid*>& grids) {
+  require(!grids.empty(), "majority occupancy: no grids");
+  const OccupancyGrid& first = *grids.front();
+  std::vector<int> counts(first.cells.size(), 0);
+  for (const OccupancyGrid* g : grids) {
+    require(g->nx == first.nx && g->ny == first.ny && g->nz == first.nz && g->cells.size() == counts.size(),
+            "majority occupancy: a {}×{}×{} grid among {}×{}×{} ones", g->nx, g->ny, g->nz, first.nx, first.ny, first.nz);
+    for (size_t i = 0; i < counts.size(); ++i) counts[i] += g->cells[i] != 0;
+  }
+  OccupancyGrid out{first.nx, first.ny, first.nz, std::vector<uint8_t>(counts.size(), 0)};
+  for (size_t i = 0; i < counts.size(); ++i) out.cells[i] = 2 * size_t(counts[i]) >= grids.size();
+  return out;
+}
+
+WorldPrediction prior_prediction(const std::vector<WorldSample>& train, Vec2 goal) {
+  WorldPrediction p;
+  p.goal = goal;
+  std::vector<const OccupancyGrid*> now, future;
+  for (const WorldSample& s : train) {
+    if (!s.occupancy.cells.empty()) now.push_back(&s.occupancy);
+    if (!s.occupancy_future.cells.empty()) future.push_back(&s.occupancy_future);
+  }
+  if (!now.empty()) p.occupancy = majority_occupancy(now);
+  if (!future.empty()) p.occupancy_future = majority_occupancy(future);
+  return p;
+}
+
 namespace {
 
 void add_occupancy_figures(std::map<std::string, double>& out, const std::string& group, const OccupancyScore& s) {

@@ -126,6 +126,13 @@ WorldPrediction trivial_prediction(const WorldSample& target, Vec2 goal);
 // The mean of the goals (an empty list is an Error).
 Vec2 mean_goal(const std::vector<Vec2>& goals);
 
+// The train split's prior as a prediction: per voxel, occupied when at least half of the grids are
+// (the LiDAR's ground rings and the corridor's usual extent are the same in most scenes, so
+// all-free is a weak reference for occupancy), no detections, and `goal`. Grids of different
+// shape, or none, are an Error.
+OccupancyGrid majority_occupancy(const std::vector<const OccupancyGrid*>& grids);
+WorldPrediction prior_prediction(const std::vector<WorldSample>& train, Vec2 goal);
+
 // All groups over a data set. figures() names each figure "<group>_<figure>": groups occ,
 // occ_future, agent, agent_future, goal; e.g. occ_iou, occ_future_precision, agent_recall,
 // agent_centre_error_m, agent_map, agent_ap_vehicle (mean over thresholds), goal_l1_m, plus the

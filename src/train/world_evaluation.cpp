@@ -5,11 +5,19 @@
 namespace sgdrive {
 namespace {
 
-// logits [2, X, Y, Z] → the binary grid of p(occupied) ≥ 0.5.
-OccupancyGrid occupancy_of(const torch::Tensor& logits) {
+// logits [2, X, Y, Z] → the binary grid of p(occupied) ≥ threshold.
+OccupancyGrid occupancy_of(const torch::Tensor& logits, double threshold) {
   const torch::Tensor p = torch::softmax(logits.to(torch::kFloat32), 0)[1].contiguous();
   const std::vector<float> values(p.data_ptr<float>(), p.data_ptr<float>() + p.numel());
-  return threshold_occupancy(values, int(p.size(0)), int(p.size(1)), int(p.size(2)));
+  return threshold_occupancy(values, int(p.size(0)), int(p.size(1)), int(p.size(2)), threshold);
+}
+
+// The §6.1 CE weighs occupied voxels w_o and free ones w_f, so the decoder learns
+// q = w_o·p / (w_o·p + w_f·(1 − p)) for a true p(occupied); p ≥ ½ is q ≥ w_o / (w_o + w_f)
+// (0.99 for the released 0.99 / 0.01), not q ≥ ½, which marks nearly every voxel a LiDAR ring
+// ever crossed (IoU 0.22 against 0.44 on the tiny demo's test split).
+double occupancy_threshold(const world_model::OccupancyLossConfig& loss) {
+  return loss.occupied_weight / (loss.occupied_weight + loss.free_weight);
 }
 
 // logits [Q, 4], boxes [Q, 7] → one prediction per agent query.
@@ -29,11 +37,12 @@ std::vector<AgentPrediction> agents_of(const torch::Tensor& logits, const torch:
 std::vector<WorldPrediction> world_predictions(world_model::SGDriveImpl& model, const world_model::WorldBatch& batch,
                                                const world_model::SGDriveOutput& output) {
   const world_model::WorldPredictions p = model.heads->forward(output.states);
+  const double threshold = occupancy_threshold(model.config().occupancy_loss);
   std::vector<WorldPrediction> out(size_t(batch.size()));
   for (int64_t b = 0; b < batch.size(); ++b) {
     WorldPrediction& w = out[size_t(b)];
-    if (p.occ.defined()) w.occupancy = occupancy_of(p.occ[b]);
-    if (p.occ_future.defined()) w.occupancy_future = occupancy_of(p.occ_future[b]);
+    if (p.occ.defined()) w.occupancy = occupancy_of(p.occ[b], threshold);
+    if (p.occ_future.defined()) w.occupancy_future = occupancy_of(p.occ_future[b], threshold);
     if (p.agent.logits.defined()) w.agents = agents_of(p.agent.logits[b], p.agent.boxes[b]);
     if (p.agent_future.logits.defined()) w.agents_future = agents_of(p.agent_future.logits[b], p.agent_future.boxes[b]);
     if (p.goal.defined()) w.goal = {p.goal[b][0].item<double>(), p.goal[b][1].item<double>()};
@@ -58,16 +67,18 @@ std::vector<WorldPrediction> predict_world(world_model::SGDriveImpl& model, cons
 }
 
 std::map<std::string, double> evaluate_world(world_model::SGDriveImpl& model, const std::vector<WorldSample>& samples,
-                                             const world_model::BatchFormat& format, Vec2 baseline_goal,
+                                             const world_model::BatchFormat& format, const WorldPrediction& prior,
                                              int batch_size) {
   const std::vector<WorldPrediction> predictions = predict_world(model, samples, format, batch_size);
-  WorldEvaluator evaluator, baseline;
+  WorldEvaluator evaluator, baseline, prior_evaluator;
   for (size_t i = 0; i < samples.size(); ++i) {
     evaluator.add(predictions[i], samples[i]);
-    baseline.add(trivial_prediction(samples[i], baseline_goal), samples[i]);
+    baseline.add(trivial_prediction(samples[i], prior.goal), samples[i]);
+    prior_evaluator.add(prior, samples[i]);
   }
   std::map<std::string, double> figures = evaluator.figures();
   for (const auto& [name, value] : baseline.figures()) figures["baseline_" + name] = value;
+  for (const auto& [name, value] : prior_evaluator.figures()) figures["prior_" + name] = value;
   return figures;
 }
 

@@ -1,6 +1,7 @@
 // Evaluation of the stage-1 world heads on held-out samples (issue 5 "evaluation on the test
 // split"): the heads' outputs as plain predictions, scored by features/world_eval against the
-// samples' targets, beside the trivial baselines (all-free occupancy, no detections, mean goal).
+// samples' targets, beside the trivial baselines (all-free occupancy, no detections, mean goal)
+// and the train split's prior (majority occupancy).
 #pragma once
 
 #include <map>
@@ -13,7 +14,8 @@
 namespace sgdrive {
 
 // The heads' outputs of a batch forward as one WorldPrediction per sample: occupancy thresholded
-// at p(occupied) ≥ 0.5, every agent query with its box and class probabilities, the goal.
+// where the class-weighted decoder's p(occupied) means a true p ≥ ½ (w_o / (w_o + w_f) of the §6.1
+// CE weights), every agent query with its box and class probabilities, the goal.
 std::vector<WorldPrediction> world_predictions(world_model::SGDriveImpl& model, const world_model::WorldBatch& batch,
                                                const world_model::SGDriveOutput& output);
 
@@ -21,10 +23,11 @@ std::vector<WorldPrediction> world_predictions(world_model::SGDriveImpl& model, 
 std::vector<WorldPrediction> predict_world(world_model::SGDriveImpl& model, const std::vector<WorldSample>& samples,
                                            const world_model::BatchFormat& format, int batch_size);
 
-// The model's figures under their WorldEvaluator names and the baselines' as "baseline_<name>";
-// `baseline_goal` is the train split's mean goal.
+// The model's figures under their WorldEvaluator names, the trivial baseline's (all-free, no
+// detections, the mean goal: prior.goal) as "baseline_<name>" and the train prior's
+// (prior_prediction) as "prior_<name>".
 std::map<std::string, double> evaluate_world(world_model::SGDriveImpl& model, const std::vector<WorldSample>& samples,
-                                             const world_model::BatchFormat& format, Vec2 baseline_goal,
+                                             const world_model::BatchFormat& format, const WorldPrediction& prior,
                                              int batch_size);
 
 }  // namespace sgdrive

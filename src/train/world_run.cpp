@@ -218,7 +218,8 @@ WorldTrainReport train_world(const WorldTrainOptions& options) {
     model->eval();
     const std::vector<WorldSample> eval_samples =
         load_world_samples(dataset, options.eval_split, config.features, options.threads, options.max_samples);
-    report.evaluation = evaluate_world(*model, eval_samples, format, mean_goal(goals), config.stage1b.batch_size);
+    report.evaluation =
+        evaluate_world(*model, eval_samples, format, prior_prediction(samples, mean_goal(goals)), config.stage1b.batch_size);
     write_file_atomic((fs::path(options.out) / ("eval-" + options.eval_split + ".json")).string(),
                       nlohmann::json(report.evaluation).dump(2) + "\n");
   }

@@ -163,6 +163,26 @@ TEST(GoalScore, MeanL1AndL2InMetres) {
   EXPECT_THROW(mean_goal({}), Error);
 }
 
+TEST(PriorPrediction, MajorityVoxelsTheMeanGoalAndNoDetections) {
+  // Voxel 0 in 3 of 3 grids, 3 in 2 of 3, 5 in 1 of 3: the majority keeps 0 and 3.
+  const OccupancyGrid a = grid_with({0, 3, 5}), b = grid_with({0, 3}), c = grid_with({0});
+  EXPECT_EQ(majority_occupancy({&a, &b, &c}).cells, grid_with({0, 3}).cells);
+  EXPECT_EQ(majority_occupancy({&a, &c}).cells, grid_with({0, 3, 5}).cells);  // 1 of 2 is half: kept
+  const OccupancyGrid wrong{1, 2, 2, std::vector<uint8_t>(4, 0)};
+  EXPECT_THROW(majority_occupancy({&a, &wrong}), Error);
+  EXPECT_THROW(majority_occupancy({}), Error);
+
+  std::vector<WorldSample> train(3);
+  train[0].occupancy = a, train[1].occupancy = b, train[2].occupancy = c;
+  train[0].agents = {target(0, 10, 0)};
+  const WorldPrediction p = prior_prediction(train, {7, 1});
+  EXPECT_EQ(p.occupancy.cells, grid_with({0, 3}).cells);
+  EXPECT_TRUE(p.occupancy_future.cells.empty());  // no future grids in the train samples
+  EXPECT_TRUE(p.agents.empty());
+  EXPECT_EQ(p.goal.x, 7);
+  EXPECT_EQ(p.goal.y, 1);
+}
+
 TEST(WorldEvaluator, TrivialBaselineFiguresAndOnlyTheGroupsScored) {
   WorldSample sample;
   sample.occupancy = grid_with({0, 3});

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <cmath>
+
 #include "common/error.h"
 #include "model/world/world_queries.h"
 
@@ -92,6 +94,13 @@ TEST(WorldQueryEncoder, OutputShapesAndInitialisation) {
   auto* mha = encoder->world_stack->attention[0]->as<torch::nn::MultiheadAttention>();
   EXPECT_NEAR(mha->out_proj->weight.std().item<double>(), 0.01, 0.002);
   EXPECT_GT(mha->in_proj_weight.std().item<double>(), 0.1);
+
+  // linear_init_std 0: torch's default, uniform ±1/√fan_in (std 1/√(3 · 64) for the 2d = 64 inputs).
+  WorldModelConfig wide = c;
+  wide.linear_init_std = 0;
+  WorldQueryEncoder default_init(wide);
+  EXPECT_NEAR(default_init->ego_fusion->weight.std().item<double>(), 1 / std::sqrt(3.0 * 64), 0.004);
+  EXPECT_GT(default_init->ego_fusion->bias.abs().max().item<double>(), 0.0);
 
   c.queries.dream_world = false;
   WorldQueryEncoder current_only(c);

@@ -26,10 +26,10 @@ static nn::Sequential relu_mlp(int64_t in, const std::vector<int>& hidden, int64
   return mlp;
 }
 
-AgentHeadImpl::AgentHeadImpl(int64_t d, const AgentHeadConfig& c) : config_(c) {
+AgentHeadImpl::AgentHeadImpl(int64_t d, const AgentHeadConfig& c, double linear_init_std) : config_(c) {
   state_mlp = register_module("state_mlp", relu_mlp(d, c.state_hidden, kBoxDims));
   class_mlp = register_module("class_mlp", relu_mlp(d, c.class_hidden, kAgentClasses));
-  init_world_weights(*this);
+  init_world_weights(*this, linear_init_std);
   if (c.anchor_rings > 0) {
     // Query q = ring · bearings + bearing; ring and bearing at their cells' middles.
     const torch::Tensor index = torch::arange(c.anchor_rings * c.anchor_bearings, torch::kFloat32);

@@ -20,7 +20,7 @@ struct AgentPrediction {
 
 class AgentHeadImpl : public torch::nn::Module {
  public:
-  AgentHeadImpl(int64_t hidden, const AgentHeadConfig& config);
+  AgentHeadImpl(int64_t hidden, const AgentHeadConfig& config, double linear_init_std = kReleasedLinearStd);
   // tokens [B, Q, d] → per token a box and class logits. The box is squashed (§6.2):
   // x = (tanh + 1) / 2 · x_max ∈ (0, x_max), y = tanh · y_max, yaw = tanh · π; z, l, w, h linear.
   // With anchors the centre is instead range = r_q + tanh · Δr, bearing = θ_q + tanh · Δθ around

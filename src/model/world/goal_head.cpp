@@ -7,7 +7,7 @@ namespace sgdrive::world_model {
 
 namespace nn = torch::nn;
 
-GoalHeadImpl::GoalHeadImpl(int64_t d, const GoalHeadConfig& c) : output_scale_(c.output_scale_m) {
+GoalHeadImpl::GoalHeadImpl(int64_t d, const GoalHeadConfig& c, double linear_init_std) : output_scale_(c.output_scale_m) {
   mlp = register_module("mlp", nn::Sequential());
   for (int s = 0; s < c.stages; ++s) {
     for (int i = 0; i < c.linears_per_stage; ++i) {
@@ -17,7 +17,7 @@ GoalHeadImpl::GoalHeadImpl(int64_t d, const GoalHeadConfig& c) : output_scale_(c
     mlp->push_back(nn::LayerNorm(nn::LayerNormOptions({d})));
   }
   mlp->push_back(nn::Linear(d, 2));
-  init_world_weights(*this);
+  init_world_weights(*this, linear_init_std);
 }
 
 torch::Tensor GoalHeadImpl::forward(const torch::Tensor& token) {

@@ -12,7 +12,7 @@ namespace sgdrive::world_model {
 // 37.8 M parameters at d = 1536 (§6.3 [E]); the output times output_scale_m.
 class GoalHeadImpl : public torch::nn::Module {
  public:
-  GoalHeadImpl(int64_t hidden, const GoalHeadConfig& config);
+  GoalHeadImpl(int64_t hidden, const GoalHeadConfig& config, double linear_init_std = kReleasedLinearStd);
   // token [B, d] (or [B, 1, d]) → goal [B, 2].
   torch::Tensor forward(const torch::Tensor& token);
 

@@ -52,7 +52,7 @@ torch::Tensor SpatialAttentionImpl::forward(const torch::Tensor& x) {
   return x + proj->forward(out);
 }
 
-OccupancyDecoderImpl::OccupancyDecoderImpl(int64_t d, const OccupancyDecoderConfig& c) : config_(c) {
+OccupancyDecoderImpl::OccupancyDecoderImpl(int64_t d, const OccupancyDecoderConfig& c, double linear_init_std) : config_(c) {
   const int64_t levels_count = static_cast<int64_t>(c.channels.size());
   project = register_module(
       "project", nn::Sequential(nn::Linear(d, d), nn::LayerNorm(nn::LayerNormOptions({d})), nn::ReLU(),
@@ -86,7 +86,7 @@ OccupancyDecoderImpl::OccupancyDecoderImpl(int64_t d, const OccupancyDecoderConf
   }
   norm_out = register_module("norm_out", decoder_group_norm(width));
   conv_out = register_module("conv_out", conv(width, 2 * c.out_z, 3));
-  init_world_weights(*this);
+  init_world_weights(*this, linear_init_std);
 }
 
 // Zero-pads or crops the bottom / right of x [B, C, H, W] to `size` (§6.1 "pad or crop").

@@ -38,7 +38,7 @@ TORCH_MODULE(SpatialAttention);
 class OccupancyDecoderImpl : public torch::nn::Module {
  public:
   // `hidden`: d, the width of the token states.
-  OccupancyDecoderImpl(int64_t hidden, const OccupancyDecoderConfig& config);
+  OccupancyDecoderImpl(int64_t hidden, const OccupancyDecoderConfig& config, double linear_init_std = kReleasedLinearStd);
   // tokens [B, token_grid², d] (row-major: token k → row k / grid = x, column k % grid = y) →
   // logits [B, 2, X, Y, Z]; output conv channel c is class c / Z at height c % Z.
   torch::Tensor forward(const torch::Tensor& tokens);

@@ -7,11 +7,12 @@ namespace sgdrive::world_model {
 WorldHeadsImpl::WorldHeadsImpl(const WorldModelConfig& c) : config_(c) {
   const int64_t d = c.hidden;
   const QueryCounts& q = c.queries;
-  if (q.occ > 0) occ = register_module("occ", OccupancyDecoder(d, c.occupancy));
-  if (q.agent > 0) agent = register_module("agent", AgentHead(d, c.agent));
-  if (q.goal > 0) goal = register_module("goal", GoalHead(d, c.goal));
-  if (q.dream_world && q.occ > 0) occ_future = register_module("occ_future", OccupancyDecoder(d, c.occupancy));
-  if (q.dream_world && q.agent > 0) agent_future = register_module("agent_future", AgentHead(d, c.agent));
+  const double std = c.linear_init_std;
+  if (q.occ > 0) occ = register_module("occ", OccupancyDecoder(d, c.occupancy, std));
+  if (q.agent > 0) agent = register_module("agent", AgentHead(d, c.agent, std));
+  if (q.goal > 0) goal = register_module("goal", GoalHead(d, c.goal, std));
+  if (q.dream_world && q.occ > 0) occ_future = register_module("occ_future", OccupancyDecoder(d, c.occupancy, std));
+  if (q.dream_world && q.agent > 0) agent_future = register_module("agent_future", AgentHead(d, c.agent, std));
 }
 
 WorldPredictions WorldHeadsImpl::forward(const QueryStates& s) {

@@ -129,6 +129,7 @@ static FusionMode parse_fusion_mode(const std::string& text, const std::string& 
 void read_config(ConfigReader& r, WorldModelConfig& c) {
   r.get("name", c.name);
   r.get("hidden", c.hidden, 1, 65536);
+  r.get("linear_init_std", c.linear_init_std, 0.0, 1.0);
   r.section("queries", c.queries);
   r.section("encoder", c.encoder);
   r.section("mask", c.mask);

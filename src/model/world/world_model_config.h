@@ -113,9 +113,16 @@ struct LossWeights {
   double text = 1, occ = 1, agent = 0.1, goal = 1;
 };
 
+// §4.2: the released code draws every Linear of the encoder and the heads from N(0, 0.01).
+inline constexpr double kReleasedLinearStd = 0.01;
+
 struct WorldModelConfig {
   std::string name;
   int hidden = 1536;  // d: the LLM width (and the projector's output width)
+  // The std of the encoder's and heads' Linear weights at initialisation; 0 = torch's default
+  // (uniform ±1/√fan_in). 0.01 shrinks each layer's output by 0.01·√d: 0.39 at d = 1536, but 0.16
+  // at the tiny preset's 256, where a deep head then barely moves in a few hundred steps.
+  double linear_init_std = kReleasedLinearStd;
   QueryCounts queries;
   WorldEncoderConfig encoder;
   MaskConfig mask;

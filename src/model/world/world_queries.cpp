@@ -55,7 +55,7 @@ WorldQueryEncoderImpl::WorldQueryEncoderImpl(const WorldModelConfig& c) {
                                                       nn::LayerNorm(nn::LayerNormOptions({d})), nn::Linear(d, d)));
   ego_fusion = register_module("ego_fusion", nn::Linear(2 * d, d));
   history_mlp = register_module("history_mlp", two_layer_mlp(c.encoder.history_dim, d, d));
-  init_world_weights(*this);
+  init_world_weights(*this, c.linear_init_std);
 }
 
 torch::Tensor WorldQueryEncoderImpl::encode(const torch::Tensor& bank, VisualCrossAttention& stack,
@@ -80,11 +80,12 @@ EncodedQueries WorldQueryEncoderImpl::forward(const torch::Tensor& visual, const
   return out;
 }
 
-void init_world_weights(nn::Module& module) {
+void init_world_weights(nn::Module& module, double linear_std) {
   torch::NoGradGuard no_grad;
   for (auto& m : module.modules(/*include_self=*/false)) {
     if (auto* linear = m->as<nn::Linear>()) {
-      linear->weight.normal_(0, 0.01);
+      if (linear_std == 0) continue;
+      linear->weight.normal_(0, linear_std);
       if (linear->bias.defined()) linear->bias.zero_();
     } else if (auto* conv = m->as<nn::Conv2d>()) {
       nn::init::kaiming_normal_(conv->weight, 0, torch::kFanOut, torch::kReLU);

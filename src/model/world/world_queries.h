@@ -54,10 +54,11 @@ class WorldQueryEncoderImpl : public torch::nn::Module {
 };
 TORCH_MODULE(WorldQueryEncoder);
 
-// §4.2 initialisation at stage-1 start: every Linear (MHA out_proj included) N(0, 0.01) with bias 0;
-// every Conv2d Kaiming-normal (fan_out, relu) with bias 0. The MHA's packed q/k/v projection keeps
-// the PyTorch default. Applied to the encoder and to each head.
-void init_world_weights(torch::nn::Module& module);  // its submodules (callable from a constructor)
+// §4.2 initialisation at stage-1 start: every Linear (MHA out_proj included) N(0, linear_std) with
+// bias 0 (the released code's 0.01, kReleasedLinearStd); linear_std = 0 keeps torch's default for
+// the Linears instead. Every Conv2d Kaiming-normal (fan_out, relu) with bias 0. The MHA's packed
+// q/k/v projection keeps the PyTorch default. Applied to the encoder and to each head.
+void init_world_weights(torch::nn::Module& module, double linear_std);  // its submodules (callable from a constructor)
 
 // The query slots of each sample, in group order occ, agent, goal, occ_future, agent_future:
 // int64 [B, Q] (every layout must hold the same number of query tokens).
