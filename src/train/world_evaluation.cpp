@@ -12,14 +12,6 @@ OccupancyGrid occupancy_of(const torch::Tensor& logits, double threshold) {
   return threshold_occupancy(values, int(p.size(0)), int(p.size(1)), int(p.size(2)), threshold);
 }
 
-// The §6.1 CE weighs occupied voxels w_o and free ones w_f, so the decoder learns
-// q = w_o·p / (w_o·p + w_f·(1 − p)) for a true p(occupied); p ≥ ½ is q ≥ w_o / (w_o + w_f)
-// (0.99 for the released 0.99 / 0.01), not q ≥ ½, which marks nearly every voxel a LiDAR ring
-// ever crossed (IoU 0.22 against 0.44 on the tiny demo's test split).
-double occupancy_threshold(const world_model::OccupancyLossConfig& loss) {
-  return loss.occupied_weight / (loss.occupied_weight + loss.free_weight);
-}
-
 // logits [Q, 4], boxes [Q, 7] → one prediction per agent query.
 std::vector<AgentPrediction> agents_of(const torch::Tensor& logits, const torch::Tensor& boxes) {
   const torch::Tensor p = torch::softmax(logits.to(torch::kFloat32), 1).contiguous();
@@ -37,7 +29,9 @@ std::vector<AgentPrediction> agents_of(const torch::Tensor& logits, const torch:
 std::vector<WorldPrediction> world_predictions(world_model::SGDriveImpl& model, const world_model::WorldBatch& batch,
                                                const world_model::SGDriveOutput& output) {
   const world_model::WorldPredictions p = model.heads->forward(output.states);
-  const double threshold = occupancy_threshold(model.config().occupancy_loss);
+  // Not ½: at ½ the class-weighted decoder marks nearly every voxel a LiDAR ring ever crossed (IoU
+  // 0.22 against 0.44 at 0.99 on the tiny demo's test split).
+  const double threshold = world_model::occupied_threshold(model.config().occupancy_loss);
   std::vector<WorldPrediction> out(size_t(batch.size()));
   for (int64_t b = 0; b < batch.size(); ++b) {
     WorldPrediction& w = out[size_t(b)];

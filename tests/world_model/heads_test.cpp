@@ -94,6 +94,21 @@ TEST(OccupancyLoss, WeightedCrossEntropyAndBceByHand) {
   EXPECT_NEAR(loss.total.item<double>(), loss.ce.item<double>() + loss.bce.item<double>(), 1e-12);
 }
 
+TEST(OccupancyLoss, ThresholdUndoesTheClassWeights) {
+  // A voxel occupied in half of the scenes: the weighted CE −½·w_o·log q − ½·w_f·log(1 − q) is least
+  // at q = w_o / (w_o + w_f), which is where p = ½ must land.
+  OccupancyLossConfig released;  // free 0.01, occupied 0.99
+  EXPECT_DOUBLE_EQ(occupied_threshold(released), 0.99);
+  OccupancyLossConfig even{1, 1, 2};
+  EXPECT_DOUBLE_EQ(occupied_threshold(even), 0.5);
+  OccupancyLossConfig c{0.2, 0.6, 2};
+  auto weighted_ce = [&](double q) { return -0.5 * c.occupied_weight * std::log(q) - 0.5 * c.free_weight * std::log(1 - q); };
+  const double t = occupied_threshold(c);
+  EXPECT_DOUBLE_EQ(t, 0.75);
+  EXPECT_LT(weighted_ce(t), weighted_ce(t - 1e-3));
+  EXPECT_LT(weighted_ce(t), weighted_ce(t + 1e-3));
+}
+
 TEST(OccupancyLoss, AllFreeGridSkipsTheBce) {
   const std::vector<std::pair<double, double>> v = {{1, -1}, {0.5, 0.2}, {-1, 2}};
   auto gen = generator(1);

@@ -81,6 +81,7 @@ WorldModelConfig small_encoder_config() {
 
 TEST(WorldQueryEncoder, OutputShapesAndInitialisation) {
   WorldModelConfig c = small_encoder_config();
+  c.linear_init_std = kReleasedLinearStd;  // the tiny preset's base uses torch's default
   torch::manual_seed(0);
   WorldQueryEncoder encoder(c);
   EncodedQueries q = encoder->forward(torch::randn({3, 20, 32}), torch::randn({3, 11}), torch::randn({3, 12}));

@@ -114,6 +114,8 @@ torch::Tensor OccupancyDecoderImpl::forward(const torch::Tensor& tokens) {
   return h.view({B, 2, config_.out_z, config_.out_x, config_.out_y}).permute({0, 1, 3, 4, 2});
 }
 
+double occupied_threshold(const OccupancyLossConfig& c) { return c.occupied_weight / (c.occupied_weight + c.free_weight); }
+
 OccupancyLoss occupancy_loss(const torch::Tensor& logits, const torch::Tensor& target, const OccupancyLossConfig& c,
                              torch::Generator& generator) {
   require(logits.dim() == 5 && logits.size(1) == 2 && target.dim() == 4 && target.size(0) == logits.size(0) &&

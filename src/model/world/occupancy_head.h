@@ -63,6 +63,11 @@ struct OccupancyLoss {
   torch::Tensor ce, bce, total;  // bce = 0 when the batch has no occupied voxel (§6.1 guard)
 };
 
+// The decision threshold on softmax p(occupied) that the loss's class weights call for: the CE
+// weighs occupied voxels w_o and free ones w_f, so the decoder learns q = w_o·p / (w_o·p + w_f·(1 − p))
+// for a true p(occupied), and p ≥ ½ is q ≥ w_o / (w_o + w_f): 0.99 for the released weights.
+double occupied_threshold(const OccupancyLossConfig& config);
+
 // §6.1 loss. logits [B, 2, X, Y, Z]; target [B, X, Y, Z] integer (1 = occupied, 0 = free).
 // L_CE: cross-entropy over every voxel with class weights [free_weight, occupied_weight], as a
 // weighted mean. L_BCE: every occupied voxel of the batch plus a uniformly random subset of
