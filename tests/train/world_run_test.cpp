@@ -216,10 +216,10 @@ TEST_F(WorldRunTest, TinyModelOverfitsAFewScenes) {
   const std::vector<nlohmann::json> log = read_log(dir_ / "overfit" / "stage1b" / "log.jsonl");
   ASSERT_EQ(log.size(), 90u);
   // Means over the first and the last 5 steps (one batch per step is noisy). The occupancy, goal
-  // and future-agent terms fall 3–200× here; the text (the answer's numbers after 4 QA steps) and
-  // the current agents' set loss ~1.7× only: those 16 queries still predict one and the same box
-  // after 90 steps (DETR's slow start, every query drawn to the mean of the scene's agents). Each
-  // term must fall by a third, the world heads but the current agents by half.
+  // and future-agent terms fall 4–90× here; the text (the answer's numbers after 4 QA steps) ~1.8×
+  // and the current agents' set loss ~2.2× only (DETR's slow start: the 16 queries are drawn to the
+  // mean of the scene's agents first). Each term must fall by a third, the world heads but the
+  // current agents by half.
   auto mean = [&](size_t from, const char* term) {
     double sum = 0;
     for (size_t i = from; i < from + 5; ++i) sum += log[i][term].get<double>();
