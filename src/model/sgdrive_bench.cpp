@@ -1,6 +1,5 @@
 #include "model/sgdrive_bench.h"
 
-#include <chrono>
 #include <cstdlib>
 
 #include "common/atomic_file.h"
@@ -97,20 +96,6 @@ struct Stage {
   bool detail = false;  // a sub-row: part of the row above, not added to the frame
 };
 
-// Wall time between successive laps.
-class LapTimer {
- public:
-  double lap() {
-    const auto now = std::chrono::steady_clock::now();
-    const double s = std::chrono::duration<double>(now - last_).count();
-    last_ = now;
-    return s;
-  }
-
- private:
-  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
-};
-
 // One frame's inputs, built once: random tiles, the synthetic prompt, ego state and history.
 struct FrameInputs {
   torch::Tensor pixels;      // [vit_tiles, 3, S, S]
@@ -135,7 +120,7 @@ std::vector<Stage> run_frame(Models& m, const InferenceConfig& c, const FrameInp
   const int64_t vit_tiles = in.pixels.size(0), d = c.world.hidden;
   const QueryCounts& counts = c.world.queries;
   std::vector<Stage> stages;
-  LapTimer timer;
+  vlm::LapTimer timer;
   torch::Tensor images = m.vlm->encode_images(in.pixels);
   stages.push_back({fmt::format("ViT + projector ({} tiles)", in.tiles), timer.lap() * in.tiles / vit_tiles,
                     vlm::vit_flops(c.vlm, int(in.tiles))});

@@ -1,7 +1,6 @@
 #include "train/train_bench.h"
 
 #include <algorithm>
-#include <chrono>
 
 #include "common/atomic_file.h"
 #include "common/error.h"
@@ -77,13 +76,6 @@ int64_t count(const std::vector<torch::Tensor>& tensors) {
   return n;
 }
 
-double seconds_since(std::chrono::steady_clock::time_point& last) {
-  const auto now = std::chrono::steady_clock::now();
-  const double s = std::chrono::duration<double>(now - last).count();
-  last = now;
-  return s;
-}
-
 struct StepTimes {
   double forward = 0, backward = 0, update = 0, loss = 0;
   double total() const { return forward + backward + update; }
@@ -131,16 +123,16 @@ int run_train_bench(const TrainBenchOptions& o) {
   std::vector<StepTimes> steps;
   for (int step = 0; step < o.steps; ++step) {
     StepTimes t;
-    auto last = std::chrono::steady_clock::now();
+    vlm::LapTimer timer;
     optimizer.zero_grad();
     const world_model::Stage1Loss loss =
         world_model::stage1_loss(*model, batch, model->forward(batch), generator, /*world=*/true);
-    t.forward = seconds_since(last);
+    t.forward = timer.lap();
     loss.total.backward();
-    t.backward = seconds_since(last);
+    t.backward = timer.lap();
     clip_gradients(trainable, train.grad_clip_norm);
     optimizer.step();
-    t.update = seconds_since(last);
+    t.update = timer.lap();
     t.loss = loss.total.item<double>();
     require(std::isfinite(t.loss), "bench train: the loss of step {} is not finite", step + 1);
     fmt::print("step {}: forward {:.2f} s, backward {:.2f} s, clip + AdamW {:.2f} s, total {:.2f} s (loss {:.3f})\n",

@@ -2,6 +2,7 @@
 // "Performance"). Torch-free header: the CLI calls it without including libtorch.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -26,7 +27,22 @@ struct VlmBenchOptions {
 // throughput, peak RSS); returns the process exit status.
 int run_vlm_bench(const VlmBenchOptions& options);
 
-// The figures other benches share (`sgdrive bench plan`).
+// What other benches share (`sgdrive bench plan`, `sgdrive bench train`).
+// Wall time between successive laps.
+class LapTimer {
+ public:
+  double lap() {
+    const auto now = std::chrono::steady_clock::now();
+    const double s = std::chrono::duration<double>(now - last_).count();
+    last_ = now;
+    return s;
+  }
+
+ private:
+  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+};
+
+
 // The machine's float32 matmul rate on `device`: square 2048² products, for at least a second.
 double sgemm_gflops(const std::string& device);
 // Matmul FLOPs (2 per multiply-add) of the vision tower and projector for `tiles` tiles.

@@ -34,9 +34,10 @@ AgentHeadImpl::AgentHeadImpl(int64_t d, const AgentHeadConfig& c, double linear_
     // Query q = ring · bearings + bearing; ring and bearing at their cells' middles.
     const torch::Tensor index = torch::arange(c.anchor_rings * c.anchor_bearings, torch::kFloat32);
     const torch::Tensor ring = torch::floor(index / c.anchor_bearings), bearing = index - ring * c.anchor_bearings;
-    const double fov = c.anchor_fov_deg * M_PI / 180;
-    anchor_range = register_buffer("anchor_range", (ring + 0.5) * (c.x_max / c.anchor_rings));
-    anchor_bearing = register_buffer("anchor_bearing", (bearing + 0.5) * (fov / c.anchor_bearings) - fov / 2);
+    cell_range_ = c.x_max / c.anchor_rings;
+    cell_bearing_ = c.anchor_fov_deg * M_PI / 180 / c.anchor_bearings;
+    anchor_range = register_buffer("anchor_range", (ring + 0.5) * cell_range_);
+    anchor_bearing = register_buffer("anchor_bearing", (bearing + 0.5 - c.anchor_bearings / 2.0) * cell_bearing_);
   }
 }
 
@@ -44,10 +45,8 @@ torch::Tensor AgentHeadImpl::centre(const torch::Tensor& raw) const {
   const torch::Tensor u = torch::tanh(raw.narrow(2, 0, 2));
   if (!anchor_range.defined())
     return torch::stack({(u.select(2, 0) + 1) / 2 * config_.x_max, u.select(2, 1) * config_.y_max}, 2);
-  const double cell_range = config_.x_max / config_.anchor_rings;
-  const double cell_bearing = config_.anchor_fov_deg * M_PI / 180 / config_.anchor_bearings;
-  const torch::Tensor range = anchor_range + u.select(2, 0) * cell_range;
-  const torch::Tensor bearing = anchor_bearing + u.select(2, 1) * cell_bearing;
+  const torch::Tensor range = anchor_range + u.select(2, 0) * cell_range_;
+  const torch::Tensor bearing = anchor_bearing + u.select(2, 1) * cell_bearing_;
   return torch::stack({range * torch::cos(bearing), range * torch::sin(bearing)}, 2);
 }
 

@@ -34,6 +34,7 @@ class AgentHeadImpl : public torch::nn::Module {
   torch::Tensor centre(const torch::Tensor& raw) const;  // raw [B, Q, 7] → x, y [B, Q, 2]
 
   AgentHeadConfig config_;
+  double cell_range_ = 0, cell_bearing_ = 0;  // one anchor cell: metres, radians
 };
 TORCH_MODULE(AgentHead);
 
