@@ -229,15 +229,22 @@ Vec2 mean_goal(const std::vector<Vec2>& goals) {
   return sum / double(goals.size());
 }
 
-OccupancyGrid majority_occupancy(const std::vector<const OccupancyGrid*>& grids) {
-  require(!grids.empty(), "majority occupancy: no grids");
+std::vector<int> occupied_counts(const std::vector<const OccupancyGrid*>& grids) {
+  require(!grids.empty(), "occupancy counts: no grids");
   const OccupancyGrid& first = *grids.front();
   std::vector<int> counts(first.cells.size(), 0);
   for (const OccupancyGrid* g : grids) {
     require(g->nx == first.nx && g->ny == first.ny && g->nz == first.nz && g->cells.size() == counts.size(),
-            "majority occupancy: a {}×{}×{} grid among {}×{}×{} ones", g->nx, g->ny, g->nz, first.nx, first.ny, first.nz);
+            "occupancy counts: a {}×{}×{} grid ({} cells) among {}×{}×{} ones", g->nx, g->ny, g->nz, g->cells.size(),
+            first.nx, first.ny, first.nz);
     for (size_t i = 0; i < counts.size(); ++i) counts[i] += g->cells[i] != 0;
   }
+  return counts;
+}
+
+OccupancyGrid majority_occupancy(const std::vector<const OccupancyGrid*>& grids) {
+  const std::vector<int> counts = occupied_counts(grids);
+  const OccupancyGrid& first = *grids.front();
   OccupancyGrid out{first.nx, first.ny, first.nz, std::vector<uint8_t>(counts.size(), 0)};
   for (size_t i = 0; i < counts.size(); ++i) out.cells[i] = 2 * size_t(counts[i]) >= grids.size();
   return out;

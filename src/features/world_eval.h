@@ -131,6 +131,8 @@ Vec2 mean_goal(const std::vector<Vec2>& goals);
 // all-free is a weak reference for occupancy), no detections, and `goal`. Grids of different
 // shape, or none, are an Error.
 OccupancyGrid majority_occupancy(const std::vector<const OccupancyGrid*>& grids);
+// Per voxel (in OccupancyGrid::index order), the number of `grids` that mark it occupied.
+std::vector<int> occupied_counts(const std::vector<const OccupancyGrid*>& grids);
 WorldPrediction prior_prediction(const std::vector<WorldSample>& train, Vec2 goal);
 
 // All groups over a data set. figures() names each figure "<group>_<figure>": groups occ,

@@ -62,8 +62,11 @@ StageReport train_stage(const std::string& name, const TrainConfig& train, SGDri
     if (l.text.defined()) terms.terms["text"] = l.text;
     const world_model::WorldLoss& w = l.world;
     const std::vector<std::pair<const char*, torch::Tensor>> world_terms = {
-        {"occ", w.occ.total}, {"occ_future", w.occ_future.total}, {"agent", w.agent.total},
-        {"agent_future", w.agent_future.total}, {"goal", w.goal}};
+        {"occ", w.occ.total},          {"occ_future", w.occ_future.total},
+        {"agent", w.agent.total},      {"agent_ce", w.agent.ce},
+        {"agent_l1", w.agent.l1},      {"agent_future", w.agent_future.total},
+        {"agent_future_ce", w.agent_future.ce}, {"agent_future_l1", w.agent_future.l1},
+        {"goal", w.goal}};
     for (const auto& [key, t] : world_terms)
       if (t.defined()) terms.terms[key] = t;
     return terms;
@@ -71,6 +74,21 @@ StageReport train_stage(const std::string& name, const TrainConfig& train, SGDri
   const TrainRun run{dir.string(), config_json, resume, "train world " + name, options.stop_after};
   const TrainSummary s = train_model(train, *model, int64_t(examples.size()), loss, run);
   return {int64_t(examples.size()), s.start_step, s.steps, s.total_steps, s.seconds, s.final_terms};
+}
+
+// Starts each occupancy decoder that has a voxel prior at the per-voxel frequency of the train grids.
+void start_at_voxel_prior(SGDrive& model, const std::vector<WorldSample>& samples,
+                          const world_model::OccupancyLossConfig& loss) {
+  const auto start = [&](world_model::OccupancyDecoder& decoder, OccupancyGrid WorldSample::*member) {
+    if (!decoder || !decoder->voxel_prior.defined()) return;
+    std::vector<const OccupancyGrid*> grids;
+    for (const WorldSample& s : samples) grids.push_back(&(s.*member));
+    const OccupancyGrid& first = *grids.front();
+    const torch::Tensor counts = torch::tensor(occupied_counts(grids)).view({first.nx, first.ny, first.nz});
+    set_voxel_prior(*decoder, counts, int64_t(grids.size()), loss);
+  };
+  start(model->heads->occ, &WorldSample::occupancy);
+  start(model->heads->occ_future, &WorldSample::occupancy_future);
 }
 
 }  // namespace
@@ -206,6 +224,7 @@ WorldTrainReport train_world(const WorldTrainOptions& options) {
     if (report.stage1a.steps < report.stage1a.total_steps) return report;  // stopped by stop_after
   }
   const world_model::BatchFormat format = batch_format(config, tokenizer, true);
+  if (!resume_1b) start_at_voxel_prior(model, samples, config.world_config.occupancy_loss);
   report.stage1b = train_stage("stage1b", config.stage1b, model, stage_examples(samples, format, false), format, true,
                                options, config_json);
   report.checkpoint = latest_checkpoint((fs::path(options.out) / "stage1b").string());

@@ -166,6 +166,7 @@ TEST(GoalScore, MeanL1AndL2InMetres) {
 TEST(PriorPrediction, MajorityVoxelsTheMeanGoalAndNoDetections) {
   // Voxel 0 in 3 of 3 grids, 3 in 2 of 3, 5 in 1 of 3: the majority keeps 0 and 3.
   const OccupancyGrid a = grid_with({0, 3, 5}), b = grid_with({0, 3}), c = grid_with({0});
+  EXPECT_EQ(occupied_counts({&a, &b, &c}), (std::vector<int>{3, 0, 0, 2, 0, 1, 0, 0}));  // 2×2×2 grids
   EXPECT_EQ(majority_occupancy({&a, &b, &c}).cells, grid_with({0, 3}).cells);
   EXPECT_EQ(majority_occupancy({&a, &c}).cells, grid_with({0, 3, 5}).cells);  // 1 of 2 is half: kept
   const OccupancyGrid wrong{1, 2, 2, std::vector<uint8_t>(4, 0)};

@@ -62,6 +62,34 @@ TEST(OccupancyDecoder, TinyPresetShape) {
   EXPECT_EQ(out.sizes(), (std::vector<int64_t>{1, 2, c.occupancy.out_x, c.occupancy.out_y, c.occupancy.out_z}));
 }
 
+TEST(OccupancyDecoder, VoxelPriorStartsAtTheTrainLogOdds) {
+  OccupancyDecoderConfig c = tiny().occupancy;
+  c.out_x = 2, c.out_y = 1, c.out_z = 2;
+  c.voxel_prior = true;
+  torch::manual_seed(0);
+  OccupancyDecoder decoder(32, c);
+  const torch::Tensor tokens = torch::randn({1, c.tokens(), 32});
+  const torch::Tensor before = decoder->forward(tokens).detach();
+  // Voxels occupied in 0, 1, 2 and 3 of 3 train grids: f = 1/5, 2/5, 3/5, 4/5 (one added to each
+  // count, two to the grids).
+  const OccupancyLossConfig loss{0.01, 0.99, 2};
+  set_voxel_prior(*decoder, torch::tensor({0, 1, 2, 3}).view({2, 1, 2}), 3, loss);
+  const torch::Tensor shift = decoder->forward(tokens).detach() - before;
+  const double f[4] = {0.2, 0.4, 0.6, 0.8};
+  for (int v = 0; v < 4; ++v) {
+    const int x = v / 2, z = v % 2;
+    EXPECT_NEAR(shift[0][1][x][0][z].item<double>(), std::log(0.99 * f[v] / (0.01 * (1 - f[v]))), 1e-5);
+    EXPECT_EQ(shift[0][0][x][0][z].item<double>(), 0);  // the free logit is left alone
+  }
+  // With the decoder's own logits at 0, p(occupied) crosses the threshold exactly at f = ½.
+  const double p_half = 1 / (1 + 0.01 * 0.5 / (0.99 * 0.5));
+  EXPECT_NEAR(p_half, occupied_threshold(loss), 1e-12);
+  EXPECT_THROW(set_voxel_prior(*decoder, torch::zeros({2, 2, 2}), 3, loss), Error);
+  OccupancyDecoder without(32, tiny().occupancy);
+  EXPECT_FALSE(without->voxel_prior.defined());
+  EXPECT_THROW(set_voxel_prior(*without, torch::zeros({50, 50, 8}), 3, loss), Error);
+}
+
 // One sample, X = Y = 1, Z = n: voxel logits given as (free, occupied) pairs.
 torch::Tensor voxel_logits(const std::vector<std::pair<double, double>>& v) {
   torch::Tensor t = torch::empty({1, 2, 1, 1, static_cast<int64_t>(v.size())}, torch::kFloat64);
@@ -211,6 +239,22 @@ TEST(AgentMatching, EqualsBruteForce) {
     EXPECT_EQ(cols.size(), pairs.size());
     EXPECT_NEAR(total, brute_force_cost(logits, boxes, t), 1e-5) << "Q " << Q << " n " << n;
   }
+}
+
+TEST(AgentMatching, NoObjectLogitDecidesOnlyWhenAsked) {
+  // Both queries rank the real classes alike (vehicle above the others by 1 logit), but query 0 is
+  // sure it holds nothing (no-object logit 5), query 1 is not (0).
+  const torch::Tensor logits = torch::tensor({{1.0, 0.0, 0.0, 5.0}, {1.0, 0.0, 0.0, 0.0}}, torch::kFloat64);
+  const torch::Tensor boxes = torch::zeros({2, 7}, torch::kFloat64);
+  boxes[0][0] = 9.5;  // |Δ| 0.5 from the truth: query 0 wins the released cost's tie of class costs
+  boxes[1][0] = 11;   // |Δ| 1
+  const AgentTruth t = truth({0}, {{10, 0, 0, 0, 0, 0, 0}});
+  AgentLossConfig released;
+  EXPECT_EQ(match_agents(logits, boxes, t, released), (std::vector<std::pair<int, int>>{{0, 0}}));
+  // Over 4 classes: query 0 costs 10 · −log(e/(e+2+e⁵)) ≈ 40.3 + 0.25, query 1 10 · −log(e/(e+3)) ≈ 7.4 + 0.5.
+  AgentLossConfig objectness;
+  objectness.match_no_object = true;
+  EXPECT_EQ(match_agents(logits, boxes, t, objectness), (std::vector<std::pair<int, int>>{{1, 0}}));
 }
 
 // Softmax NLL over all 4 classes at `label`.

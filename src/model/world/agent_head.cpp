@@ -83,10 +83,10 @@ std::vector<std::pair<int, int>> match_agents(const torch::Tensor& logits, const
   if (n == 0) return {};
   torch::NoGradGuard no_grad;
   const torch::Tensor labels = truth.labels.to(torch::kCPU);
-  // −log softmax over the real classes only (the no-object logit is excluded, §6.2).
-  const torch::Tensor class_cost =
-      -torch::log_softmax(logits.detach().to(torch::kCPU, torch::kDouble).narrow(1, 0, kAgentNoObject), 1)
-           .index_select(1, labels);                                               // [Q, n]
+  // −log softmax over the real classes only (the no-object logit is excluded, §6.2), or over all four.
+  const torch::Tensor all_logits = logits.detach().to(torch::kCPU, torch::kDouble);
+  const torch::Tensor class_logits = c.match_no_object ? all_logits : all_logits.narrow(1, 0, kAgentNoObject);
+  const torch::Tensor class_cost = -torch::log_softmax(class_logits, 1).index_select(1, labels);  // [Q, n]
   const torch::Tensor xy = boxes.detach().to(torch::kCPU, torch::kDouble).narrow(1, 0, 2);
   const torch::Tensor truth_xy = truth.boxes.to(torch::kCPU, torch::kDouble).narrow(1, 0, 2);
   const torch::Tensor xy_cost = torch::cdist(xy, truth_xy, 1.0);                    // L1 of the centres

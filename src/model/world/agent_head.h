@@ -45,7 +45,7 @@ struct AgentTruth {
 AgentTruth agent_truth(const std::vector<AgentTarget>& targets);
 
 // §6.2 matching for one sample: cost[q][g] = match_class_weight · (−log softmax over the 3 real
-// classes of logits[q], at label g) + match_xy_weight · (|Δx| + |Δy|) of the centres, minimised by
+// classes of logits[q] — all 4 with match_no_object — at label g) + match_xy_weight · (|Δx| + |Δy|) of the centres, minimised by
 // linear_sum_assignment (on a CPU copy). logits [Q, 4], boxes [Q, 7] → (query, truth) pairs sorted
 // by query; every truth is matched when n ≤ Q.
 std::vector<std::pair<int, int>> match_agents(const torch::Tensor& logits, const torch::Tensor& boxes,

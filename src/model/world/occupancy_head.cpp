@@ -86,6 +86,7 @@ OccupancyDecoderImpl::OccupancyDecoderImpl(int64_t d, const OccupancyDecoderConf
   }
   norm_out = register_module("norm_out", decoder_group_norm(width));
   conv_out = register_module("conv_out", conv(width, 2 * c.out_z, 3));
+  if (c.voxel_prior) voxel_prior = register_parameter("voxel_prior", torch::zeros({c.out_x, c.out_y, c.out_z}));
   init_world_weights(*this, linear_init_std);
 }
 
@@ -111,7 +112,21 @@ torch::Tensor OccupancyDecoderImpl::forward(const torch::Tensor& tokens) {
   }
   h = fit_to(h, {config_.out_x, config_.out_y});
   h = conv_out->forward(F::silu(norm_out->forward(h)));  // [B, 2·Z, X, Y], channel = class·Z + z
-  return h.view({B, 2, config_.out_z, config_.out_x, config_.out_y}).permute({0, 1, 3, 4, 2});
+  const torch::Tensor logits = h.view({B, 2, config_.out_z, config_.out_x, config_.out_y}).permute({0, 1, 3, 4, 2});
+  if (!voxel_prior.defined()) return logits;
+  return logits + torch::stack({torch::zeros_like(voxel_prior), voxel_prior}).unsqueeze(0);
+}
+
+void set_voxel_prior(OccupancyDecoderImpl& decoder, const torch::Tensor& occupied, int64_t grids,
+                     const OccupancyLossConfig& loss) {
+  require(decoder.voxel_prior.defined(), "voxel prior: the occupancy decoder has none (occupancy.voxel_prior is off)");
+  const auto& grid = decoder.voxel_prior;
+  require(occupied.sizes() == grid.sizes(), "voxel prior: the counts must be [{}, {}, {}], the decoder's grid", grid.size(0),
+          grid.size(1), grid.size(2));
+  torch::NoGradGuard no_grad;
+  const torch::Tensor f = (occupied.to(torch::kFloat64) + 1) / double(grids + 2);
+  const torch::Tensor log_odds = torch::log(loss.occupied_weight * f) - torch::log(loss.free_weight * (1 - f));
+  decoder.voxel_prior.copy_(log_odds.to(decoder.voxel_prior.dtype()));
 }
 
 double occupied_threshold(const OccupancyLossConfig& c) { return c.occupied_weight / (c.occupied_weight + c.free_weight); }

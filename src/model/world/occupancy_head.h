@@ -52,12 +52,20 @@ class OccupancyDecoderImpl : public torch::nn::Module {
   torch::nn::ModuleList levels{nullptr}, upsample{nullptr};
   torch::nn::GroupNorm norm_out{nullptr};
   torch::nn::Conv2d conv_out{nullptr};
+  torch::Tensor voxel_prior;  // [X, Y, Z], added to the occupied logit (undefined unless configured)
 
  private:
   OccupancyDecoderConfig config_;
   std::vector<std::array<int64_t, 2>> level_sizes_;  // (H, W) of each level
 };
 TORCH_MODULE(OccupancyDecoder);
+
+// Starts decoder.voxel_prior at log(w_o·f / (w_f·(1 − f))) per voxel, f = (occupied + 1) / (grids + 2)
+// from `occupied` [X, Y, Z] counts over `grids` train grids: with the decoder's own logits at 0,
+// p(occupied) ≥ occupied_threshold exactly where f ≥ ½. An Error when the decoder has no voxel
+// prior or the counts have another shape.
+void set_voxel_prior(OccupancyDecoderImpl& decoder, const torch::Tensor& occupied, int64_t grids,
+                     const OccupancyLossConfig& loss);
 
 struct OccupancyLoss {
   torch::Tensor ce, bce, total;  // bce = 0 when the batch has no occupied voxel (§6.1 guard)

@@ -62,6 +62,7 @@ void read_config(ConfigReader& r, OccupancyDecoderConfig& c) {
   r.get("out_x", c.out_x, 1, 4096);
   r.get("out_y", c.out_y, 1, 4096);
   r.get("out_z", c.out_z, 1, 1024);
+  r.get("voxel_prior", c.voxel_prior);
   r.finish();
   require(!c.channels.empty(), "{}: field 'channels' must list at least one level", r.where());
   for (int ch : c.channels)
@@ -101,6 +102,7 @@ void read_config(ConfigReader& r, AgentLossConfig& c) {
   r.get("match_class_weight", c.match_class_weight, 0.0, 1e6);
   r.get("match_xy_weight", c.match_xy_weight, 0.0, 1e6);
   r.get("no_object_weight", c.no_object_weight, 0.0, 1e6);
+  r.get("match_no_object", c.match_no_object);
   r.finish();
 }
 

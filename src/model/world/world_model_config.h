@@ -67,6 +67,13 @@ struct OccupancyDecoderConfig {
   int res_blocks = 2;                 // ResBlocks per level
   std::vector<int> attention_levels = {1};  // levels whose ResBlocks are each followed by an Attn block
   int out_x = 100, out_y = 100, out_z = 16;  // voxel grid (B, 2, X, Y, Z)
+  // Not in the released code: a learned logit offset per voxel on the occupied class, which the
+  // training run starts at the train split's per-voxel log-odds (set_voxel_prior), so the decoder
+  // starts as the train prior and learns how a scene departs from it. The targets keep the LiDAR's
+  // ground rings on the same voxels in every scene; the tiny decoder, which upsamples a 7 × 7 token
+  // map, did not learn that fixed pattern in its 200-step budget (test IoU 0.45 against 0.61 for
+  // the prior itself).
+  bool voxel_prior = false;
   int tokens() const { return token_grid * token_grid; }
 };
 
@@ -96,6 +103,11 @@ struct AgentHeadConfig {
 struct AgentLossConfig {
   double match_class_weight = 10, match_xy_weight = 0.5;
   double no_object_weight = 0.1;  // CE class weights [1, 1, 1, no_object_weight]
+  // false (the released code): the matching's class cost is −log softmax over the 3 real classes,
+  // blind to how sure a query is that it holds an object. true: over all 4 classes (as DETR, which
+  // uses −p), so the query already most confident of an object at the truth's class is matched and
+  // each truth keeps its query from step to step.
+  bool match_no_object = false;
 };
 
 // §6.3: `stages` × [`linears_per_stage` × (Linear d→d, ReLU), LayerNorm], then Linear(d → 2).
