@@ -85,9 +85,11 @@ TEST(OccupancyDecoder, VoxelPriorStartsAtTheTrainLogOdds) {
   const double p_half = 1 / (1 + 0.01 * 0.5 / (0.99 * 0.5));
   EXPECT_NEAR(p_half, occupied_threshold(loss), 1e-12);
   EXPECT_THROW(set_voxel_prior(*decoder, torch::zeros({2, 2, 2}), 3, loss), Error);
-  OccupancyDecoder without(32, tiny().occupancy);
+  OccupancyDecoderConfig off = c;
+  off.voxel_prior = false;
+  OccupancyDecoder without(32, off);
   EXPECT_FALSE(without->voxel_prior.defined());
-  EXPECT_THROW(set_voxel_prior(*without, torch::zeros({50, 50, 8}), 3, loss), Error);
+  EXPECT_THROW(set_voxel_prior(*without, torch::zeros({2, 1, 2}), 3, loss), Error);
 }
 
 // One sample, X = Y = 1, Z = n: voxel logits given as (free, occupied) pairs.
