@@ -3,7 +3,6 @@
 
 #include <cmath>
 
-#include "common/error.h"
 #include "model/vlm/attention.h"
 #include "model/vlm/internvl.h"
 #include "model/vlm/projector.h"
@@ -135,27 +134,6 @@ TEST(VisionLayer, MatchesTheSpecWithAFusedQkvSplit) {
   torch::Tensor gelu = 0.5 * fc1 * (1 + torch::erf(fc1 / std::sqrt(2.0)));
   torch::Tensor expected = h + layer->ls2 * layer->mlp->fc2(gelu);
   EXPECT_TRUE(torch::allclose(got[0], expected, 1e-4, 1e-5));
-}
-
-TEST(VisionEmbeddings, PositionsStartAsTheTwoDimensionalSinCosCode) {
-  // Grid 2, width 8: ω = 1 and 10000^(−½) = 0.01; per patch (r, c): sin rω₀, sin rω₁, cos rω₀,
-  // cos rω₁, then the same of c.
-  const torch::Tensor t = sincos_positions(2, 8);
-  ASSERT_EQ(t.sizes(), (std::vector<int64_t>{1, 5, 8}));
-  auto code = [](double r, double c) {
-    return torch::tensor({std::sin(r), std::sin(0.01 * r), std::cos(r), std::cos(0.01 * r), std::sin(c),
-                          std::sin(0.01 * c), std::cos(c), std::cos(0.01 * c)}, torch::kFloat32);
-  };
-  EXPECT_TRUE(torch::equal(t[0][0], torch::zeros({8})));  // the class slot
-  EXPECT_TRUE(torch::allclose(t[0][1], code(0, 0)));
-  EXPECT_TRUE(torch::allclose(t[0][2], code(0, 1)));  // row-major: patch 1 is row 0, column 1
-  EXPECT_TRUE(torch::allclose(t[0][3], code(1, 0)));
-  EXPECT_TRUE(torch::allclose(t[0][4], code(1, 1)));
-  EXPECT_THROW(sincos_positions(2, 6), sgdrive::Error);
-  VisionConfig c;
-  c.image_size = 28;
-  c.width = 8;
-  EXPECT_TRUE(torch::equal(InternVisionEmbeddings(c)->position_embedding, t));
 }
 
 TEST(VisionEmbeddings, PositionGridIsResampledForOtherTileSizes) {

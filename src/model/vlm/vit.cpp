@@ -1,29 +1,14 @@
 #include "model/vlm/vit.h"
 
-#include "common/error.h"
 #include "model/vlm/attention.h"
 
 namespace sgdrive::vlm {
 
 namespace F = torch::nn::functional;
 
-torch::Tensor sincos_positions(int64_t grid, int64_t width) {
-  require(width % 4 == 0, "vision tower: width {} must be a multiple of 4 for sin-cos positions", width);
-  const int64_t quarter = width / 4;
-  const torch::Tensor frequency = torch::pow(10000.0, -torch::arange(quarter, torch::kFloat64) / double(quarter));
-  const torch::Tensor index = torch::arange(grid * grid, torch::kFloat64);
-  auto encode = [&](const torch::Tensor& position) {
-    const torch::Tensor angle = position.unsqueeze(1) * frequency.unsqueeze(0);  // [grid², width / 4]
-    return torch::cat({torch::sin(angle), torch::cos(angle)}, 1);
-  };
-  const torch::Tensor row = torch::floor(index / double(grid)), column = index - row * double(grid);
-  const torch::Tensor table = torch::cat({encode(row), encode(column)}, 1).to(torch::kFloat32);
-  return torch::cat({torch::zeros({1, width}), table}).unsqueeze(0);
-}
-
 InternVisionEmbeddingsImpl::InternVisionEmbeddingsImpl(const VisionConfig& c) : grid_(c.grid()) {
   class_embedding = register_parameter("class_embedding", torch::zeros({1, 1, c.width}));
-  position_embedding = register_parameter("position_embedding", sincos_positions(c.grid(), c.width));
+  position_embedding = register_parameter("position_embedding", torch::zeros({1, 1 + c.grid() * c.grid(), c.width}));
   patch_embedding = register_module(
       "patch_embedding", torch::nn::Conv2d(torch::nn::Conv2dOptions(3, c.width, c.patch_size).stride(c.patch_size)));
 }

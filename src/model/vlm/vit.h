@@ -8,13 +8,6 @@
 
 namespace sgdrive::vlm {
 
-// [1, 1 + grid², width]: the class slot 0, then per patch (row r, column c, row-major) the 2-D
-// sin-cos code of MAE / ViTDet: width/4 sines then cosines of r·ω_k, then the same of c·ω_k,
-// ω_k = 10000^(−k / (width/4)). The tower's position embedding starts here: a loaded checkpoint
-// replaces it, but a tower trained from scratch (the tiny preset) would otherwise start with no
-// position at all (zeros), and attention without positions cannot tell where a patch lies.
-torch::Tensor sincos_positions(int64_t grid, int64_t width);
-
 class InternVisionEmbeddingsImpl : public torch::nn::Module {
  public:
   explicit InternVisionEmbeddingsImpl(const VisionConfig& config);
