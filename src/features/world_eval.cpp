@@ -229,6 +229,14 @@ Vec2 mean_goal(const std::vector<Vec2>& goals) {
   return sum / double(goals.size());
 }
 
+std::vector<const OccupancyGrid*> occupancy_grids(const std::vector<WorldSample>& samples,
+                                                  OccupancyGrid WorldSample::*group) {
+  std::vector<const OccupancyGrid*> grids;
+  for (const WorldSample& s : samples)
+    if (!(s.*group).cells.empty()) grids.push_back(&(s.*group));
+  return grids;
+}
+
 std::vector<int> occupied_counts(const std::vector<const OccupancyGrid*>& grids) {
   require(!grids.empty(), "occupancy counts: no grids");
   const OccupancyGrid& first = *grids.front();
@@ -253,11 +261,8 @@ OccupancyGrid majority_occupancy(const std::vector<const OccupancyGrid*>& grids)
 WorldPrediction prior_prediction(const std::vector<WorldSample>& train, Vec2 goal) {
   WorldPrediction p;
   p.goal = goal;
-  std::vector<const OccupancyGrid*> now, future;
-  for (const WorldSample& s : train) {
-    if (!s.occupancy.cells.empty()) now.push_back(&s.occupancy);
-    if (!s.occupancy_future.cells.empty()) future.push_back(&s.occupancy_future);
-  }
+  const std::vector<const OccupancyGrid*> now = occupancy_grids(train, &WorldSample::occupancy),
+                                          future = occupancy_grids(train, &WorldSample::occupancy_future);
   if (!now.empty()) p.occupancy = majority_occupancy(now);
   if (!future.empty()) p.occupancy_future = majority_occupancy(future);
   return p;

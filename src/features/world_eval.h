@@ -126,13 +126,17 @@ WorldPrediction trivial_prediction(const WorldSample& target, Vec2 goal);
 // The mean of the goals (an empty list is an Error).
 Vec2 mean_goal(const std::vector<Vec2>& goals);
 
-// The train split's prior as a prediction: per voxel, occupied when at least half of the grids are
-// (the LiDAR's ground rings and the corridor's usual extent are the same in most scenes, so
-// all-free is a weak reference for occupancy), no detections, and `goal`. Grids of different
-// shape, or none, are an Error.
-OccupancyGrid majority_occupancy(const std::vector<const OccupancyGrid*>& grids);
-// Per voxel (in OccupancyGrid::index order), the number of `grids` that mark it occupied.
+// The samples' non-empty grids of one group (&WorldSample::occupancy or ::occupancy_future).
+std::vector<const OccupancyGrid*> occupancy_grids(const std::vector<WorldSample>& samples,
+                                                  OccupancyGrid WorldSample::*group);
+// Per voxel (in OccupancyGrid::index order), the number of `grids` that mark it occupied. Grids of
+// different shape, or none, are an Error.
 std::vector<int> occupied_counts(const std::vector<const OccupancyGrid*>& grids);
+// Per voxel, occupied when at least half of the grids are.
+OccupancyGrid majority_occupancy(const std::vector<const OccupancyGrid*>& grids);
+// The train split's prior as a prediction: the majority occupancy of each group (the LiDAR's
+// ground rings and the corridor's usual extent are the same in most scenes, so all-free is a weak
+// reference for occupancy), no detections, and `goal`.
 WorldPrediction prior_prediction(const std::vector<WorldSample>& train, Vec2 goal);
 
 // All groups over a data set. figures() names each figure "<group>_<figure>": groups occ,

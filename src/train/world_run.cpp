@@ -81,11 +81,10 @@ void start_at_voxel_prior(SGDrive& model, const std::vector<WorldSample>& sample
                           const world_model::OccupancyLossConfig& loss) {
   const auto start = [&](world_model::OccupancyDecoder& decoder, OccupancyGrid WorldSample::*member) {
     if (!decoder || !decoder->voxel_prior.defined()) return;
-    std::vector<const OccupancyGrid*> grids;
-    for (const WorldSample& s : samples) grids.push_back(&(s.*member));
+    const std::vector<const OccupancyGrid*> grids = occupancy_grids(samples, member);
+    const std::vector<int> counts = occupied_counts(grids);  // an Error when there are none
     const OccupancyGrid& first = *grids.front();
-    const torch::Tensor counts = torch::tensor(occupied_counts(grids)).view({first.nx, first.ny, first.nz});
-    set_voxel_prior(*decoder, counts, int64_t(grids.size()), loss);
+    set_voxel_prior(*decoder, torch::tensor(counts).view({first.nx, first.ny, first.nz}), int64_t(grids.size()), loss);
   };
   start(model->heads->occ, &WorldSample::occupancy);
   start(model->heads->occ_future, &WorldSample::occupancy_future);

@@ -28,6 +28,7 @@ struct VlmBenchOptions {
 int run_vlm_bench(const VlmBenchOptions& options);
 
 // What other benches share (`sgdrive bench plan`, `sgdrive bench train`).
+
 // Wall time between successive laps.
 class LapTimer {
  public:
@@ -41,7 +42,6 @@ class LapTimer {
  private:
   std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
 };
-
 
 // The machine's float32 matmul rate on `device`: square 2048² products, for at least a second.
 double sgemm_gflops(const std::string& device);
