@@ -53,6 +53,8 @@ void print_stage(const char* name, const StageReport& r) {
 void run_train_world(const WorldTrainOptions& options) {
   const WorldTrainReport r = train_world(options);
   fmt::print("stage 1 on {} scenes (samples built in {})\n", r.samples, format_duration(r.load_seconds));
+  print_stage("vision pretraining", r.vision);
+  for (const auto& [key, value] : r.vision_evaluation) fmt::print("  vision {:<21} {:.4f}\n", key, value);
   print_stage("stage 1a", r.stage1a);
   print_stage("stage 1b", r.stage1b);
   for (const auto& [key, value] : r.evaluation) fmt::print("  {:<28} {:.4f}\n", key, value);
@@ -66,12 +68,15 @@ void add_train_world(CLI::App& train) {
       "world", "SGDrive stage 1: 1a driving-QA adaptation (text loss), then 1b world-knowledge SFT (text + occupancy, "
                "agent and goal heads over the world queries)");
   cmd->add_option("--data", options->data, "Data set file")->required();
-  cmd->add_option("--out", options->out, "Run folder: config.json, stage1a/, stage1b/ (log.jsonl, checkpoints)")
+  cmd->add_option("--out", options->out, "Run folder: config.json, vision/ (when on), stage1a/, stage1b/ (log.jsonl, checkpoints)")
       ->required();
   cmd->add_option("--config", options->config,
                   "Run config: a preset (tiny, sgdrive-2b) or a JSON file {vlm, world_model, tokenizer, tiling, "
-                  "features, qa, stage1a, stage1b}")
+                  "features, qa, vision_pretraining, run_stage1a, stage1a, stage1b}")
       ->capture_default_str();
+  cmd->add_option("--vision-data", options->vision_data,
+                  "Data set whose --split images the vision pretraining trains on, when the config turns it on "
+                  "(default: --data)");
   cmd->add_option("--split", options->split, "Split to train on")->capture_default_str();
   cmd->add_option("--eval-split", options->eval_split, "Split for the world-head evaluation after training")
       ->capture_default_str();

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <numeric>
 
 #include "common/atomic_file.h"
 #include "common/error.h"
@@ -14,6 +15,7 @@
 #include "model/torch_threads.h"
 #include "model/vlm/safetensors.h"
 #include "model/vlm/weights.h"
+#include "model/world/image_object_head.h"
 #include "train/checkpoint.h"
 #include "train/trainer.h"
 #include "train/world_evaluation.h"
@@ -76,6 +78,84 @@ StageReport train_stage(const std::string& name, const TrainConfig& train, SGDri
   return {int64_t(examples.size()), s.start_step, s.steps, s.total_steps, s.seconds, s.final_terms};
 }
 
+// What the vision pretraining trains: the VLM's tower and projector (shared with `model`, so the
+// stage's updates and checkpoints are theirs) and the read-out head.
+struct VisionPretrainer : torch::nn::Module {
+  VisionPretrainer(vlm::InternVLImpl& vlm, int64_t hidden) : vlm(vlm) {
+    register_module("vision_model", vlm.vision_model);
+    register_module("mlp1", vlm.mlp1);
+    head = register_module("head", world_model::ImageObjectHead(hidden));
+  }
+  vlm::InternVLImpl& vlm;
+  world_model::ImageObjectHead head{nullptr};
+};
+
+// The pretraining head's output for examples[indices]: [images, tokens, ·].
+world_model::ImageObjectPrediction predict_image_objects(VisionPretrainer& p,
+                                                         const std::vector<ImageObjectExample>& examples,
+                                                         const std::vector<int64_t>& indices,
+                                                         const vlm::TilingConfig& tiling) {
+  std::vector<torch::Tensor> tiles;
+  for (int64_t i : indices) tiles.push_back(vlm::pixel_values(examples[size_t(i)].image, tiling));
+  return p.head->forward(p.vlm.encode_images(torch::cat(tiles)));
+}
+
+// The head's cell calls on `examples` against their targets (image_object_scores).
+std::map<std::string, double> evaluate_image_objects(VisionPretrainer& p, const std::vector<ImageObjectExample>& examples,
+                                                     const vlm::TilingConfig& tiling, int64_t batch) {
+  torch::NoGradGuard no_grad;
+  std::vector<ImageObjects> truth, predicted;
+  for (int64_t first = 0; first < int64_t(examples.size()); first += batch) {
+    std::vector<int64_t> indices(size_t(std::min<int64_t>(batch, int64_t(examples.size()) - first)));
+    std::iota(indices.begin(), indices.end(), first);
+    const world_model::ImageObjectPrediction out = predict_image_objects(p, examples, indices, tiling);
+    const torch::Tensor labels = out.logits.argmax(-1).to(torch::kInt32).contiguous();
+    const torch::Tensor centres = out.centres.to(torch::kFloat32).contiguous();
+    for (size_t k = 0; k < indices.size(); ++k) {
+      const ImageObjects& t = examples[size_t(indices[k])].objects;
+      const int* l = labels[int64_t(k)].data_ptr<int>();
+      const float* c = centres[int64_t(k)].data_ptr<float>();
+      predicted.push_back({t.columns, t.rows, std::vector<int>(l, l + t.labels.size()),
+                           std::vector<float>(c, c + t.centres.size())});
+      truth.push_back(t);
+    }
+  }
+  return image_object_scores(truth, predicted);
+}
+
+// Trains the tower and projector on `examples`; once complete, scores the head on `eval_examples`
+// (when given) into RUN/vision/eval-<split>.json.
+StageReport pretrain_vision(const VisionPretrainingConfig& config, SGDrive& model,
+                            const std::vector<ImageObjectExample>& examples, const vlm::TilingConfig& tiling,
+                            const WorldTrainOptions& options, const std::string& config_json,
+                            const std::vector<ImageObjectExample>* eval_examples,
+                            std::map<std::string, double>& evaluation) {
+  const fs::path dir = fs::path(options.out) / "vision";
+  VisionPretrainer pretrainer(*model->vlm, model->vlm->config().llm.hidden);
+  const BatchLoss loss = [&](const std::vector<int64_t>& indices) {
+    std::vector<torch::Tensor> labels, centres;
+    for (int64_t i : indices) {
+      const ImageObjects& cells = examples[size_t(i)].objects;
+      labels.push_back(torch::tensor(std::vector<int64_t>(cells.labels.begin(), cells.labels.end())));
+      centres.push_back(torch::tensor(cells.centres).view({-1, 2}));
+    }
+    const world_model::ImageObjectLoss l =
+        world_model::image_object_loss(predict_image_objects(pretrainer, examples, indices, tiling),
+                                       torch::stack(labels), torch::stack(centres), config.no_object_weight);
+    return LossTerms{l.total, {{"ce", l.ce}, {"l1", l.l1}}};
+  };
+  const TrainRun run{dir.string(), config_json, has_checkpoint(dir.string()), "train world vision",
+                     options.stop_after};
+  const TrainSummary s = train_model(config.train, pretrainer, int64_t(examples.size()), loss, run);
+  if (eval_examples && s.steps == s.total_steps) {
+    pretrainer.eval();
+    evaluation = evaluate_image_objects(pretrainer, *eval_examples, tiling, config.train.batch_size);
+    pretrainer.train();
+    write_file_atomic((dir / ("eval-" + options.eval_split + ".json")).string(), nlohmann::json(evaluation).dump(2) + "\n");
+  }
+  return {int64_t(examples.size()), s.start_step, s.steps, s.total_steps, s.seconds, s.final_terms};
+}
+
 // Starts each occupancy decoder that has a voxel prior at the per-voxel frequency of the train grids.
 void start_at_voxel_prior(SGDrive& model, const std::vector<WorldSample>& samples,
                           const world_model::OccupancyLossConfig& loss) {
@@ -92,6 +172,14 @@ void start_at_voxel_prior(SGDrive& model, const std::vector<WorldSample>& sample
 
 }  // namespace
 
+void read_config(ConfigReader& reader, VisionPretrainingConfig& config) {
+  reader.get("enabled", config.enabled);
+  reader.get("max_range_m", config.max_range_m, 0.0, 1000.0);
+  reader.get("no_object_weight", config.no_object_weight, 0.0, 1.0);
+  reader.section("train", config.train);
+  reader.finish();
+}
+
 void read_config(ConfigReader& reader, WorldRunConfig& config) {
   reader.get("vlm", config.vlm);
   reader.get("world_model", config.world_model);
@@ -100,6 +188,7 @@ void read_config(ConfigReader& reader, WorldRunConfig& config) {
   reader.section("tiling", config.tiling);
   reader.section("features", config.features);
   reader.get("qa", config.qa);
+  reader.section("vision_pretraining", config.vision_pretraining);
   reader.get("run_stage1a", config.run_stage1a);
   reader.section("stage1a", config.stage1a);
   reader.section("stage1b", config.stage1b);
@@ -121,6 +210,8 @@ WorldRunConfig parse_world_run_config(const std::string& text, const std::string
   c.features.queries = c.world_config.queries;
   require(c.tiling.tile_size == c.vlm_config.vision.image_size, "{}: tiling.tile_size {} is not the vision tower's {}",
           where, c.tiling.tile_size, c.vlm_config.vision.image_size);
+  require(!c.vision_pretraining.enabled || c.tiling.max_tiles == 1,
+          "{}: vision_pretraining needs one tile per image (tiling.max_tiles = 1), not {}", where, c.tiling.max_tiles);
   const world_model::OccupancyDecoderConfig& occ = c.world_config.occupancy;
   const OccupancyGridConfig& grid = c.features.occupancy;
   require(grid.nx() == occ.out_x && grid.ny() == occ.out_y && grid.nz() == occ.out_z,
@@ -135,8 +226,13 @@ std::string world_run_config_text(const std::string& name_or_path, std::string& 
   return preset.json.dump(2) + "\n";
 }
 
-std::vector<WorldSample> load_world_samples(const Dataset& data, const std::string& split,
-                                            const FeatureConfig& features, int threads, int64_t max_samples) {
+namespace {
+
+// What `build` makes of each scene of `split` (max_samples of them, evenly spaced, when > 0), on
+// `threads` threads with a progress line.
+template <typename T, typename Build>
+std::vector<T> per_scene(const Dataset& data, const std::string& split, int threads, int64_t max_samples,
+                         const std::string& label, const Build& build) {
   std::vector<std::string> tokens = data.scene_tokens(split);
   require(!tokens.empty(), "{}: split '{}' has no scenes", data.path(), split);
   if (max_samples > 0 && int64_t(tokens.size()) > max_samples) {
@@ -146,14 +242,34 @@ std::vector<WorldSample> load_world_samples(const Dataset& data, const std::stri
     for (int64_t i = 0; i < max_samples; ++i) spread.push_back(tokens[size_t(i * int64_t(tokens.size()) / max_samples)]);
     tokens = std::move(spread);
   }
-  std::vector<WorldSample> samples(tokens.size());
-  Progress progress("samples " + split, tokens.size(), "scenes");
+  std::vector<T> out(tokens.size());
+  Progress progress(label + " " + split, tokens.size(), "scenes");
   parallel_for(tokens.size(), resolve_threads(threads), [&](size_t i) {
-    samples[i] = build_world_sample(load_world_sample_scene(data, tokens[i], features), features);
+    out[i] = build(tokens[i]);
     progress.advance();
   });
   progress.finish();
-  return samples;
+  return out;
+}
+
+}  // namespace
+
+std::vector<WorldSample> load_world_samples(const Dataset& data, const std::string& split,
+                                            const FeatureConfig& features, int threads, int64_t max_samples) {
+  return per_scene<WorldSample>(data, split, threads, max_samples, "samples", [&](const std::string& token) {
+    return build_world_sample(load_world_sample_scene(data, token, features), features);
+  });
+}
+
+std::vector<ImageObjectExample> load_image_object_examples(const Dataset& data, const std::string& split,
+                                                           const WorldRunConfig& config, int threads,
+                                                           int64_t max_samples) {
+  const std::string& camera = config.features.camera;
+  const int grid = config.vlm_config.vision.grid() / config.vlm_config.shuffle_factor();
+  return per_scene<ImageObjectExample>(data, split, threads, max_samples, "images", [&](const std::string& token) {
+    const Scene scene = data.scene(token, SensorRequest{{camera}, false, {Scene::kCurrentFrame}});
+    return image_object_example(scene, camera, grid, config.vision_pretraining.max_range_m);
+  });
 }
 
 SGDrive make_sgdrive(const WorldRunConfig& config) {
@@ -212,10 +328,25 @@ WorldTrainReport train_world(const WorldTrainOptions& options) {
   report.samples = int64_t(samples.size());
   report.load_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - load_start).count();
 
+  const std::vector<std::string> splits = dataset.splits();
+  const bool evaluate = !options.eval_split.empty() &&
+                        std::find(splits.begin(), splits.end(), options.eval_split) != splits.end();
   const Tokenizer tokenizer = sgdrive_tokenizer(config.tokenizer);
   SGDrive model = make_sgdrive(config);
   // Stage 1a, unless skipped; stage 1b starts from its final weights (or resumes its own run).
   const bool resume_1b = has_checkpoint((fs::path(options.out) / "stage1b").string());
+  const bool resume_1a = has_checkpoint((fs::path(options.out) / "stage1a").string());
+  if (config.vision_pretraining.enabled && !resume_1a && !resume_1b) {
+    const Dataset vision_data(options.vision_data.empty() ? options.data : options.vision_data);
+    const std::vector<ImageObjectExample> images =
+        load_image_object_examples(vision_data, options.split, config, options.threads, options.max_samples);
+    std::vector<ImageObjectExample> eval_images;
+    if (evaluate) eval_images = load_image_object_examples(dataset, options.eval_split, config, options.threads,
+                                                           options.max_samples);
+    report.vision = pretrain_vision(config.vision_pretraining, model, images, config.tiling, options, config_json,
+                                    evaluate ? &eval_images : nullptr, report.vision_evaluation);
+    if (report.vision.steps < report.vision.total_steps) return report;  // stopped by stop_after
+  }
   if (config.run_stage1a && !resume_1b) {
     const world_model::BatchFormat format = batch_format(config, tokenizer, false);
     report.stage1a = train_stage("stage1a", config.stage1a, model, stage_examples(samples, format, config.qa), format,
@@ -228,16 +359,14 @@ WorldTrainReport train_world(const WorldTrainOptions& options) {
                                options, config_json);
   report.checkpoint = latest_checkpoint((fs::path(options.out) / "stage1b").string());
   report.complete = report.stage1b.steps == report.stage1b.total_steps;
-  const std::vector<std::string> splits = dataset.splits();
-  if (report.complete && !options.eval_split.empty() &&
-      std::find(splits.begin(), splits.end(), options.eval_split) != splits.end()) {
+  if (report.complete && evaluate) {
     std::vector<Vec2> goals;
     for (const WorldSample& s : samples) goals.push_back(s.goal);
     model->eval();
-    const std::vector<WorldSample> eval_samples =
-        load_world_samples(dataset, options.eval_split, config.features, options.threads, options.max_samples);
     report.evaluation =
-        evaluate_world(*model, eval_samples, format, prior_prediction(samples, mean_goal(goals)), config.stage1b.batch_size);
+        evaluate_world(*model, load_world_samples(dataset, options.eval_split, config.features, options.threads,
+                                                  options.max_samples),
+                       format, prior_prediction(samples, mean_goal(goals)), config.stage1b.batch_size);
     write_file_atomic((fs::path(options.out) / ("eval-" + options.eval_split + ".json")).string(),
                       nlohmann::json(report.evaluation).dump(2) + "\n");
   }

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "features/image_objects.h"
 #include "features/sample.h"
 #include "model/vlm/image_preprocess.h"
 #include "model/vlm/vlm_config.h"
@@ -19,6 +20,18 @@
 
 namespace sgdrive {
 
+// The tiny preset's vision pretraining (features/image_objects.h, model/world/image_object_head.h;
+// not in the paper, whose tower is InternViT's pretrained one): before stage 1a the vision tower
+// and projector learn, through a linear head discarded afterwards, which agent each visual token
+// shows and where it stands. Needs one tile per image, so that the cells are the tokens.
+struct VisionPretrainingConfig {
+  bool enabled = false;
+  double max_range_m = 40;        // agents farther than this give no target
+  double no_object_weight = 0.1;  // CE weight of the empty cells
+  TrainConfig train;
+};
+void read_config(ConfigReader& reader, VisionPretrainingConfig& config);
+
 struct WorldRunConfig {
   std::string vlm = "tiny";          // configs/model preset or file
   std::string world_model = "tiny";  // configs/world_model preset or file
@@ -27,6 +40,7 @@ struct WorldRunConfig {
   vlm::TilingConfig tiling;          // tile_size must be the vision tower's image size
   FeatureConfig features;            // its query counts come from the world model
   bool qa = true;                    // stage 1a trains on the frames' QA pairs too (§9.1)
+  VisionPretrainingConfig vision_pretraining;
   bool run_stage1a = true;           // false: 1b starts from the initial (or init_weights) VLM
   TrainConfig stage1a, stage1b;
   nlohmann::json stage2;             // the planner run's config (planner_run.h), for `train planner`
@@ -46,6 +60,12 @@ std::string world_run_config_text(const std::string& name_or_path, std::string& 
 // `threads` threads.
 std::vector<WorldSample> load_world_samples(const Dataset& data, const std::string& split,
                                             const FeatureConfig& features, int threads, int64_t max_samples = 0);
+
+// The vision pretraining's examples: the current-frame image of each scene of `split` (see
+// load_world_samples for max_samples) with its cells at the tower's token grid.
+std::vector<ImageObjectExample> load_image_object_examples(const Dataset& data, const std::string& split,
+                                                           const WorldRunConfig& config, int threads,
+                                                           int64_t max_samples = 0);
 
 // The network of a run config, initialised from stage1b.seed (init_weights loaded when set).
 world_model::SGDrive make_sgdrive(const WorldRunConfig& config);

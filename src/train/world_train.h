@@ -4,7 +4,7 @@
 // the CLI.
 //
 //   sgdrive train world --config tiny --data D --out RUN   →  train_world
-//   RUN/stage1a/, RUN/stage1b/: each a train run (log.jsonl, step-N/, latest); RUN/config.json
+//   RUN/vision/ (the vision pretraining, when on), RUN/stage1a/, RUN/stage1b/: each a train run (log.jsonl, step-N/, latest); RUN/config.json
 #pragma once
 
 #include <cstdint>
@@ -15,6 +15,7 @@ namespace sgdrive {
 
 struct WorldTrainOptions {
   std::string data;         // dataset file
+  std::string vision_data;  // the vision pretraining's data set (its `split`); empty: `data`
   std::string out;          // RUN/
   std::string config = "tiny";  // a configs/sgdrive preset or a JSON file; on --resume the run's own
   std::string split = "train";
@@ -34,8 +35,9 @@ struct StageReport {
 struct WorldTrainReport {
   int64_t samples = 0;
   double load_seconds = 0;
-  StageReport stage1a, stage1b;
+  StageReport vision, stage1a, stage1b;  // vision: the tiny preset's vision pretraining, when on
   std::map<std::string, double> evaluation;  // world-head figures on eval_split (empty if not run)
+  std::map<std::string, double> vision_evaluation;  // the pretraining head's cells on eval_split (image_objects.h)
   std::string checkpoint;                    // the final stage-1b checkpoint folder
   bool complete = false;                     // both stages finished (false after stop_after)
 };

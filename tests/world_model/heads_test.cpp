@@ -12,6 +12,7 @@
 
 #include "common/error.h"
 #include "common/presets.h"
+#include "model/world/image_object_head.h"
 #include "model/world/world_heads.h"
 
 namespace sgdrive::world_model {
@@ -376,6 +377,33 @@ TEST(GoalLoss, L1MeanByHand) {
   torch::Tensor target = torch::tensor({0.0, 0.0, 5.0, 5.0}).view({2, 2});
   EXPECT_NEAR(goal_loss(pred, target).item<double>(), (1 + 2 + 2 + 1) / 4.0, 1e-12);
   EXPECT_THROW(goal_loss(pred, torch::zeros({2, 3})), Error);
+}
+
+TEST(ImageObjectLoss, WeightedCrossEntropyAndObjectCellL1ByHand) {
+  // Cell 0 holds a vehicle (logits 2, 0, 0, 0), cell 1 nothing (logits all 0, weight 0.1).
+  ImageObjectPrediction p{torch::tensor({2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0}).view({1, 2, 4}),
+                          torch::tensor({12.0, -3.0, 100.0, 100.0}).view({1, 2, 2})};
+  const torch::Tensor labels = torch::tensor({int64_t(0), int64_t(3)}).view({1, 2});
+  const torch::Tensor centres = torch::tensor({10.0, 0.0, 0.0, 0.0}).view({1, 2, 2});
+  const ImageObjectLoss l = image_object_loss(p, labels, centres, 0.1);
+  const double vehicle = -std::log(std::exp(2.0) / (std::exp(2.0) + 3)), empty = std::log(4.0);
+  EXPECT_NEAR(l.ce.item<double>(), (vehicle + 0.1 * empty) / 1.1, 1e-6);
+  EXPECT_NEAR(l.l1.item<double>(), (2 + 3) / 10.0, 1e-6);  // the empty cell's centre does not count
+  EXPECT_NEAR(l.total.item<double>(), l.ce.item<double>() + l.l1.item<double>(), 1e-6);
+  // No object cell: no L1.
+  EXPECT_EQ(image_object_loss(p, torch::full({1, 2}, int64_t(3)), centres, 0.1).l1.item<double>(), 0.0);
+  EXPECT_THROW(image_object_loss(p, labels.view({2}), centres, 0.1), Error);
+}
+
+TEST(ImageObjectHead, SplitsClassesAndCentresInMetres) {
+  torch::manual_seed(0);
+  ImageObjectHead head(8);
+  const torch::Tensor tokens = torch::randn({3, 5, 8});
+  const ImageObjectPrediction p = head->forward(tokens);
+  EXPECT_EQ(p.logits.sizes(), (std::vector<int64_t>{3, 5, 4}));
+  EXPECT_EQ(p.centres.sizes(), (std::vector<int64_t>{3, 5, 2}));
+  const torch::Tensor raw = head->linear->forward(tokens);
+  EXPECT_TRUE(torch::allclose(p.centres, raw.narrow(-1, 4, 2) * ImageObjectHeadImpl::kCentreScaleM));
 }
 
 // ---- the 2b sizes against the spec's estimates ----
