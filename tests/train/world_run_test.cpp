@@ -1,6 +1,6 @@
 // SGDrive stage 1 end to end on a small generated world: the chat's tokens and labels, batches,
 // the structured mask through the whole network, that a tiny model over-fits a few scenes, and
-// that a stopped and resumed two-stage run ends where an uninterrupted one does.
+// that a run stopped in its vision pretraining and resumed ends where an uninterrupted one does.
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -233,6 +233,49 @@ TEST_F(WorldRunTest, TinyModelOverfitsAFewScenes) {
   }
   EXPECT_TRUE(r.evaluation.count("occ_iou"));
   EXPECT_TRUE(r.evaluation.count("baseline_goal_l1_m"));
+}
+
+TEST_F(WorldRunTest, VisionPretrainingFitsAFewImagesAndResumesExactly) {
+  // 30 pretraining steps on 2 images, then 2 + 2 steps of 1a / 1b; a second run is stopped after
+  // 15 pretraining steps (as if killed after its checkpoint) and resumed.
+  nlohmann::json c = nlohmann::json::parse(config_json(2, 2));
+  c["vision_pretraining"] = {{"enabled", true},
+                             {"train", {{"steps", 30}, {"batch_size", 2}, {"lr", 5e-3}, {"log_interval", 1}}}};
+  const WorldTrainReport full = train_world(options("vision-full", c.dump(), 2));
+  ASSERT_TRUE(full.complete);
+  EXPECT_EQ(full.vision.steps, 30);
+  EXPECT_EQ(full.vision.examples, 2);
+  const std::vector<nlohmann::json> log = read_log(dir_ / "vision-full" / "vision" / "log.jsonl");
+  ASSERT_EQ(log.size(), 30u);
+  for (const char* term : {"ce", "l1"}) {
+    double first = 0, last = 0;
+    for (size_t i = 0; i < 5; ++i) first += log[i][term].get<double>(), last += log[log.size() - 5 + i][term].get<double>();
+    std::cout << "[ vision   ] " << term << " " << first / 5 << " -> " << last / 5 << "\n";
+    EXPECT_LT(last, first / 2) << term;
+  }
+  // The cell figures on the test split, also written beside the stage's checkpoints.
+  EXPECT_GT(full.vision_evaluation.at("cells"), 0);
+  EXPECT_TRUE(fs::exists(dir_ / "vision-full" / "vision" / "eval-test.json"));
+
+  WorldTrainOptions split = options("vision-split", c.dump(), 2);
+  split.stop_after = 15;
+  const WorldTrainReport first = train_world(split);
+  EXPECT_EQ(first.vision.steps, 15);
+  EXPECT_FALSE(first.complete);
+  EXPECT_FALSE(fs::exists(dir_ / "vision-split" / "stage1a"));
+  split.stop_after = 0;
+  split.resume = true;
+  const WorldTrainReport second = train_world(split);
+  ASSERT_TRUE(second.complete);
+  EXPECT_EQ(second.vision.start_step, 15);
+  const WorldRun a = load_world_run((dir_ / "vision-full").string()), b = load_world_run((dir_ / "vision-split").string());
+  const auto pa = a.model->named_parameters(), pb = b.model->named_parameters();
+  ASSERT_EQ(pa.size(), pb.size());
+  for (const auto& item : pa) EXPECT_TRUE(torch::equal(item.value(), pb[item.key()])) << item.key();
+
+  // The cells are the visual tokens only with one tile per image.
+  c["tiling"]["max_tiles"] = 2;
+  EXPECT_THROW(parse_world_run_config(c.dump(), "two-tiles.json"), Error);
 }
 
 }  // namespace
