@@ -78,13 +78,15 @@ StageReport train_stage(const std::string& name, const TrainConfig& train, SGDri
   return {int64_t(examples.size()), s.start_step, s.steps, s.total_steps, s.seconds, s.final_terms};
 }
 
-// What the vision pretraining trains: the VLM's tower and projector (shared with `model`, so the
-// stage's updates and checkpoints are theirs) and the read-out head.
+// What the vision pretraining trains: the VLM's tower and projector (shared with the model, so the
+// stage's updates and checkpoints are theirs) and the read-out head: the model's own when its agent
+// queries select tokens with it, else one discarded afterwards.
 struct VisionPretrainer : torch::nn::Module {
-  VisionPretrainer(vlm::InternVLImpl& vlm, int64_t hidden) : vlm(vlm) {
+  explicit VisionPretrainer(SGDrive& model) : vlm(*model->vlm) {
     register_module("vision_model", vlm.vision_model);
     register_module("mlp1", vlm.mlp1);
-    head = register_module("head", world_model::ImageObjectHead(hidden));
+    head = register_module("head", model->image_objects ? model->image_objects
+                                                        : world_model::ImageObjectHead(model->config().hidden));
   }
   vlm::InternVLImpl& vlm;
   world_model::ImageObjectHead head{nullptr};
@@ -131,7 +133,7 @@ StageReport pretrain_vision(const VisionPretrainingConfig& config, SGDrive& mode
                             const std::vector<ImageObjectExample>* eval_examples,
                             std::map<std::string, double>& evaluation) {
   const fs::path dir = fs::path(options.out) / "vision";
-  VisionPretrainer pretrainer(*model->vlm, model->vlm->config().llm.hidden);
+  VisionPretrainer pretrainer(model);
   const BatchLoss loss = [&](const std::vector<int64_t>& indices) {
     std::vector<torch::Tensor> labels, centres;
     for (int64_t i : indices) {

@@ -13,6 +13,7 @@
 #include "common/error.h"
 #include "common/presets.h"
 #include "model/world/image_object_head.h"
+#include "model/world/sgdrive.h"
 #include "model/world/world_heads.h"
 
 namespace sgdrive::world_model {
@@ -316,6 +317,49 @@ TEST(AgentHead, SquashesTheBoxIntoItsRanges) {
   EXPECT_TRUE((b.select(2, 1).abs() <= 20).all().item<bool>());
   EXPECT_TRUE((b.select(2, 6).abs() <= M_PI + 1e-6).all().item<bool>());
   EXPECT_GT(b.narrow(2, 2, 4).abs().max().item<float>(), 32);  // z, l, w, h are not squashed
+}
+
+TEST(AgentHead, ReferencedCentresStayWithinTheOffset) {
+  AgentHeadConfig c = tiny().agent;
+  c.query_selection = true;
+  c.reference_offset_m = 3;
+  torch::manual_seed(1);
+  AgentHead head(32, c);
+  const torch::Tensor tokens = torch::randn({2, 5, 32}) * 10, references = torch::randn({2, 5, 2}) * 20;
+  {
+    torch::NoGradGuard no_grad;
+    for (auto& p : head->parameters()) p.normal_(0, 1);  // tanh saturates
+  }
+  const torch::Tensor centre = head->forward(tokens, references).boxes.detach().narrow(2, 0, 2);
+  EXPECT_TRUE(((centre - references).abs() <= 3 + 1e-4).all().item<bool>());
+  EXPECT_GT((centre - references).abs().max().item<double>(), 2.9);
+  {
+    torch::NoGradGuard no_grad;  // raw centre outputs 0: exactly at the references
+    auto* last = head->state_mlp[head->state_mlp->size() - 1]->as<torch::nn::Linear>();
+    last->weight.zero_();
+    last->bias.zero_();
+  }
+  EXPECT_TRUE(torch::allclose(head->forward(tokens, references).boxes.narrow(2, 0, 2), references));
+  EXPECT_THROW(head->forward(tokens, torch::zeros({2, 4, 2})), Error);
+}
+
+TEST(QuerySelection, TheMostAgentLikeTokensAndTheirProposedCentres) {
+  // A head on 3-d tokens whose no-object logit is −token[0] (the others 0) and whose centre is
+  // (token[1], token[2]) · 10 m / 10: objectness rises with token[0].
+  ImageObjectHead head(3);
+  {
+    torch::NoGradGuard no_grad;
+    head->linear->weight.zero_();
+    head->linear->bias.zero_();
+    head->linear->weight[3][0] = -1;
+    head->linear->weight[4][1] = head->linear->weight[5][2] = 0.1;
+  }
+  const torch::Tensor newest = torch::tensor({0.1, 1.0, 2.0, 3.0, 4.0, 5.0, -1.0, 6.0, 7.0, 2.0, 8.0, 9.0}).view({1, 4, 3});
+  const SelectedTokens s = select_agent_tokens(*head, newest, 2);
+  EXPECT_TRUE(torch::equal(s.seeds, newest.index({torch::indexing::Slice(), torch::tensor({1, 3})})));
+  EXPECT_TRUE(torch::allclose(s.references, torch::tensor({4.0, 5.0, 8.0, 9.0}).view({1, 2, 2}), 1e-5, 1e-5));
+  EXPECT_FALSE(s.references.requires_grad());
+  EXPECT_THROW(select_agent_tokens(*head, newest, 5), Error);
 }
 
 TEST(AgentHead, AnchoredCentresStartAtTheirCellsAndReachOneCell) {

@@ -133,6 +133,27 @@ TEST(WorldQueryEncoder, HistoryIsAddedAndEgoIsFused) {
   EXPECT_THROW(encoder->forward(torch::randn({1, 20, 16}), ego, h1), Error);
 }
 
+TEST(WorldQueryEncoder, AgentSeedsMoveTheAgentRowsOnly) {
+  // The encoder treats each query on its own (cross-attention to the visual tokens, per-query
+  // MLPs, fusions), so seeds added to the agent rows of the bank change those rows alone.
+  WorldModelConfig c = small_encoder_config();
+  torch::manual_seed(0);
+  WorldQueryEncoder encoder(c);
+  torch::NoGradGuard no_grad;
+  const torch::Tensor visual = torch::randn({2, 20, 32}), ego = torch::randn({2, 11}), h = torch::randn({2, 12});
+  const int64_t occ = c.queries.occ, agents = c.queries.agent;
+  const EncodedQueries plain = encoder->forward(visual, ego, h);
+  const EncodedQueries zero = encoder->forward(visual, ego, h, torch::zeros({2, agents, 32}));
+  const EncodedQueries seeded = encoder->forward(visual, ego, h, torch::randn({2, agents, 32}));
+  EXPECT_TRUE(torch::allclose(zero.world, plain.world, 1e-5, 1e-5));
+  const torch::Tensor moved = (seeded.world - plain.world).abs().amax({0, 2});  // per query row
+  EXPECT_LT(moved.narrow(0, 0, occ).max().item<double>(), 1e-5);
+  EXPECT_GT(moved.narrow(0, occ, agents).min().item<double>(), 1e-3);
+  EXPECT_LT(moved.narrow(0, occ + agents, c.queries.goal).max().item<double>(), 1e-5);
+  EXPECT_TRUE(torch::allclose(seeded.dream, plain.dream, 1e-5, 1e-5));
+  EXPECT_THROW(encoder->forward(visual, ego, h, torch::zeros({1, agents, 32})), Error);
+}
+
 TEST(QueryEmbeddings, ReplacedAtTheQuerySlotsOnly) {
   const torch::Tensor embeddings = torch::randn({2, 6, 4}, torch::requires_grad());
   const torch::Tensor queries = torch::randn({2, 2, 4}, torch::requires_grad());

@@ -41,8 +41,9 @@ AgentHeadImpl::AgentHeadImpl(int64_t d, const AgentHeadConfig& c, double linear_
   }
 }
 
-torch::Tensor AgentHeadImpl::centre(const torch::Tensor& raw) const {
+torch::Tensor AgentHeadImpl::centre(const torch::Tensor& raw, const torch::Tensor& references) const {
   const torch::Tensor u = torch::tanh(raw.narrow(2, 0, 2));
+  if (references.defined()) return references + u * config_.reference_offset_m;
   if (!anchor_range.defined())
     return torch::stack({(u.select(2, 0) + 1) / 2 * config_.x_max, u.select(2, 1) * config_.y_max}, 2);
   const torch::Tensor range = anchor_range + u.select(2, 0) * cell_range_;
@@ -50,12 +51,14 @@ torch::Tensor AgentHeadImpl::centre(const torch::Tensor& raw) const {
   return torch::stack({range * torch::cos(bearing), range * torch::sin(bearing)}, 2);
 }
 
-AgentPrediction AgentHeadImpl::forward(const torch::Tensor& tokens) {
+AgentPrediction AgentHeadImpl::forward(const torch::Tensor& tokens, const torch::Tensor& references) {
   const torch::Tensor raw = state_mlp->forward(tokens);
   const int64_t anchors = anchor_range.defined() ? anchor_range.size(0) : 0;
   require(anchors == 0 || raw.size(1) == anchors, "agent head: {} agent tokens for {} anchors", raw.size(1), anchors);
+  require(!references.defined() || references.sizes() == raw.narrow(2, 0, 2).sizes(),
+          "agent head: references must be [B, {}, 2]", raw.size(1));
   const torch::Tensor yaw = torch::tanh(raw.select(2, 6)) * M_PI;
-  return {class_mlp->forward(tokens), torch::cat({centre(raw), raw.narrow(2, 2, 4), yaw.unsqueeze(2)}, 2)};
+  return {class_mlp->forward(tokens), torch::cat({centre(raw, references), raw.narrow(2, 2, 4), yaw.unsqueeze(2)}, 2)};
 }
 
 AgentTruth agent_truth(const std::vector<AgentTarget>& targets) {

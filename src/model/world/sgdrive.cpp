@@ -18,6 +18,18 @@ SGDriveImpl::SGDriveImpl(const vlm::VlmConfig& vlm_config, const WorldModelConfi
   vlm = register_module("vlm", vlm::InternVL(vlm_config));
   encoder = register_module("encoder", WorldQueryEncoder(world_config));
   heads = register_module("heads", WorldHeads(world_config));
+  if (world_config.agent.query_selection)
+    image_objects = register_module("image_objects", ImageObjectHead(world_config.hidden));
+}
+
+SelectedTokens select_agent_tokens(ImageObjectHeadImpl& head, const torch::Tensor& newest, int64_t count) {
+  require(count <= newest.size(1), "SGDrive: query selection needs {} agent tokens out of a tile's {}", count,
+          newest.size(1));
+  const ImageObjectPrediction proposals = head.forward(newest);
+  const torch::Tensor objectness = 1 - proposals.logits.softmax(-1).select(-1, kAgentNoObject);
+  const torch::Tensor index = std::get<1>(objectness.topk(count, 1)).unsqueeze(2);
+  return {newest.gather(1, index.expand({-1, -1, newest.size(2)})),
+          proposals.centres.gather(1, index.expand({-1, -1, 2})).detach()};
 }
 
 SGDriveOutput SGDriveImpl::forward(const WorldBatch& batch, vlm::KvCache* cache) {
@@ -26,13 +38,19 @@ SGDriveOutput SGDriveImpl::forward(const WorldBatch& batch, vlm::KvCache* cache)
   torch::Tensor embeddings = vlm->embed(batch.input_ids, images, batch.tokens.image_context);
   const bool with_queries = batch.queries.world_tokens() > 0;
   torch::Tensor positions;
+  SelectedTokens selected;
   if (with_queries) {
     require(same_counts(batch.queries, config_.queries),
             "SGDrive: the batch's query blocks are not the world model's ({} / {} / {} tokens, dream {})",
             config_.queries.occ, config_.queries.agent, config_.queries.goal, config_.queries.dream_world);
     // §4.2: V is the sample's whole visual sequence, every frame's tiles in order.
     const torch::Tensor visual = images.reshape({b, -1, images.size(2)});
-    const EncodedQueries q = encoder->forward(visual, batch.ego, batch.history);
+    if (image_objects) {
+      // The sample's last tile: its newest frame (that frame's thumbnail when it has several tiles).
+      const torch::Tensor newest = images.reshape({b, -1, images.size(1), images.size(2)}).select(1, -1);
+      selected = select_agent_tokens(*image_objects, newest, config_.queries.agent);
+    }
+    const EncodedQueries q = encoder->forward(visual, batch.ego, batch.history, selected.seeds);
     positions = query_positions(batch.layouts);
     embeddings = replace_query_embeddings(embeddings, positions, q.dream.defined() ? torch::cat({q.world, q.dream}, 1) : q.world);
   }
@@ -41,6 +59,7 @@ SGDriveOutput SGDriveImpl::forward(const WorldBatch& batch, vlm::KvCache* cache)
   SGDriveOutput out;
   out.hidden = vlm->prefill(embeddings, mask, {}, cache);
   if (with_queries) out.states = gather_query_states(out.hidden, positions, config_.queries);
+  out.states.agent_references = selected.references;
   return out;
 }
 

@@ -10,6 +10,7 @@
 #include <torch/torch.h>
 
 #include "model/vlm/internvl.h"
+#include "model/world/image_object_head.h"
 #include "model/world/world_batch.h"
 #include "model/world/world_heads.h"
 #include "model/world/world_queries.h"
@@ -20,6 +21,14 @@ struct SGDriveOutput {
   torch::Tensor hidden;  // [B, L, d] after the final RMSNorm (§3)
   QueryStates states;    // the query slots per group (empty in a text-only batch)
 };
+
+// Query selection (AgentHeadConfig::query_selection): the `count` tokens of newest [B, T, d] that
+// the image object head calls most likely an agent (1 − p(no object)), as seeds for the agent
+// queries, and their proposed centres, without gradient (the proposals stay the pretraining's).
+struct SelectedTokens {
+  torch::Tensor seeds, references;  // [B, count, d], [B, count, 2]
+};
+SelectedTokens select_agent_tokens(ImageObjectHeadImpl& head, const torch::Tensor& newest, int64_t count);
 
 class SGDriveImpl : public torch::nn::Module {
  public:
@@ -36,6 +45,7 @@ class SGDriveImpl : public torch::nn::Module {
   vlm::InternVL vlm{nullptr};
   WorldQueryEncoder encoder{nullptr};
   WorldHeads heads{nullptr};
+  ImageObjectHead image_objects{nullptr};  // with agent.query_selection: scores the newest frame's tokens
 
  private:
   WorldModelConfig config_;

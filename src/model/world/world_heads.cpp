@@ -18,7 +18,7 @@ WorldHeadsImpl::WorldHeadsImpl(const WorldModelConfig& c) : config_(c) {
 WorldPredictions WorldHeadsImpl::forward(const QueryStates& s) {
   WorldPredictions p;
   if (occ) p.occ = occ->forward(s[QueryGroup::kOcc]);
-  if (agent) p.agent = agent->forward(s[QueryGroup::kAgent]);
+  if (agent) p.agent = agent->forward(s[QueryGroup::kAgent], s.agent_references);
   if (goal) p.goal = goal->forward(s[QueryGroup::kGoal]);
   if (occ_future) p.occ_future = occ_future->forward(s[QueryGroup::kOccFuture]);
   if (agent_future) p.agent_future = agent_future->forward(s[QueryGroup::kAgentFuture]);

@@ -91,9 +91,12 @@ void read_config(ConfigReader& r, AgentHeadConfig& c) {
   r.get("anchor_rings", c.anchor_rings, 0, 1024);
   r.get("anchor_bearings", c.anchor_bearings, 0, 1024);
   r.get("anchor_fov_deg", c.anchor_fov_deg, 1e-3, 180.0);
+  r.get("query_selection", c.query_selection);
+  r.get("reference_offset_m", c.reference_offset_m, 1e-3, 1000.0);
   r.finish();
   require((c.anchor_rings == 0) == (c.anchor_bearings == 0),
           "{}: fields 'anchor_rings' and 'anchor_bearings' must both be 0 (no anchors) or both positive", r.where());
+  require(!(c.query_selection && c.anchor_rings > 0), "{}: query_selection and anchors exclude each other", r.where());
   for (const auto* widths : {&c.state_hidden, &c.class_hidden})
     for (int w : *widths) require(w >= 1, "{}: hidden widths must be positive (got {})", r.where(), w);
 }

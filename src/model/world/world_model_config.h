@@ -97,6 +97,13 @@ struct AgentHeadConfig {
   // instead of every query regressing the mean box (what the released head does on few scenes).
   int anchor_rings = 0, anchor_bearings = 0;
   double anchor_fov_deg = 60;
+  // Query selection (not in the released code; DETR's two-stage variant, Zhu et al. 2021): the
+  // vision pretraining's head (image_object_head.h, kept in the model) scores the newest frame's
+  // visual tokens; the agent queries at t start from the top-`agent_tokens` tokens' features
+  // (added to their learned bank rows) and predict their centre as that token's proposed centre
+  // plus at most reference_offset_m per axis. The future agents keep the released head.
+  bool query_selection = false;
+  double reference_offset_m = 8;
 };
 
 // §6.2 matching cost and loss.

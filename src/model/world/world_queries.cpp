@@ -45,6 +45,7 @@ torch::Tensor VisualCrossAttentionImpl::forward(torch::Tensor q, const torch::Te
 WorldQueryEncoderImpl::WorldQueryEncoderImpl(const WorldModelConfig& c) {
   const int64_t d = c.hidden;
   const QueryCounts& counts = c.queries;
+  occ_tokens_ = counts.occ;
   world_queries = register_parameter("world_queries", torch::randn({1, counts.world_tokens(), d}) * 0.02);
   world_stack = register_module("world_stack", VisualCrossAttention(d, c.encoder));
   if (counts.dream_world) {
@@ -62,20 +63,30 @@ torch::Tensor WorldQueryEncoderImpl::encode(const torch::Tensor& bank, VisualCro
                                             const torch::Tensor& visual, const torch::Tensor& ego_feature,
                                             const torch::Tensor& history_feature) {
   const int64_t B = visual.size(0), Q = bank.size(1);
-  torch::Tensor q = stack->forward(bank.expand({B, Q, bank.size(2)}), visual);
+  torch::Tensor q = stack->forward(bank.expand({B, Q, bank.size(2)}), visual);  // a [1, Q, d] bank or one per sample
   q = ego_fusion->forward(torch::cat({q, ego_feature.unsqueeze(1).expand({B, Q, ego_feature.size(1)})}, 2));
   return q + history_feature.unsqueeze(1);
 }
 
 EncodedQueries WorldQueryEncoderImpl::forward(const torch::Tensor& visual, const torch::Tensor& ego,
-                                              const torch::Tensor& history) {
+                                              const torch::Tensor& history, const torch::Tensor& agent_seeds) {
   require(visual.dim() == 3 && visual.size(2) == world_queries.size(2),
           "world-query encoder: visual tokens must be [B, S, {}]", world_queries.size(2));
   require(ego.dim() == 2 && history.dim() == 2 && ego.size(0) == visual.size(0) && history.size(0) == visual.size(0),
           "world-query encoder: ego and history must be [B, features] with the visual batch size");
   const torch::Tensor e = ego_mlp->forward(ego), h = history_mlp->forward(history);
   EncodedQueries out;
-  out.world = encode(world_queries, world_stack, visual, e, h);
+  torch::Tensor world_bank = world_queries;
+  if (agent_seeds.defined()) {
+    const int64_t agents = agent_seeds.size(1), B = visual.size(0), Q = world_queries.size(1);
+    require(agent_seeds.dim() == 3 && agent_seeds.size(0) == B && occ_tokens_ + agents <= Q,
+            "world-query encoder: agent seeds must be [B, agent tokens, d]");
+    const torch::Tensor bank = world_queries.expand({B, Q, world_queries.size(2)});
+    world_bank = torch::cat({bank.narrow(1, 0, occ_tokens_), bank.narrow(1, occ_tokens_, agents) + agent_seeds,
+                             bank.narrow(1, occ_tokens_ + agents, Q - occ_tokens_ - agents)},
+                            1);
+  }
+  out.world = encode(world_bank, world_stack, visual, e, h);
   if (dream_stack) out.dream = encode(dream_queries, dream_stack, visual, e, h);
   return out;
 }

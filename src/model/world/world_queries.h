@@ -40,8 +40,10 @@ struct EncodedQueries {
 class WorldQueryEncoderImpl : public torch::nn::Module {
  public:
   explicit WorldQueryEncoderImpl(const WorldModelConfig& config);
-  // visual [B, S, d] (the projector's output), ego [B, ego_dim], history [B, history_dim].
-  EncodedQueries forward(const torch::Tensor& visual, const torch::Tensor& ego, const torch::Tensor& history);
+  // visual [B, S, d] (the projector's output), ego [B, ego_dim], history [B, history_dim];
+  // agent_seeds [B, agent tokens, d] (query selection) are added to the agent rows of the bank.
+  EncodedQueries forward(const torch::Tensor& visual, const torch::Tensor& ego, const torch::Tensor& history,
+                         const torch::Tensor& agent_seeds = {});
 
   torch::Tensor world_queries, dream_queries;  // [1, Q, d], N(0, 0.02) (§4.1)
   VisualCrossAttention world_stack{nullptr}, dream_stack{nullptr};
@@ -49,6 +51,7 @@ class WorldQueryEncoderImpl : public torch::nn::Module {
   torch::nn::Linear ego_fusion{nullptr};
 
  private:
+  int64_t occ_tokens_ = 0;
   torch::Tensor encode(const torch::Tensor& bank, VisualCrossAttention& stack, const torch::Tensor& visual,
                        const torch::Tensor& ego_feature, const torch::Tensor& history_feature);
 };
@@ -73,6 +76,7 @@ torch::Tensor replace_query_embeddings(const torch::Tensor& embeddings, const to
 // The LLM's hidden states at the query slots, split by group (undefined for empty groups).
 struct QueryStates {
   std::array<torch::Tensor, kQueryGroups> groups;  // each [B, tokens, d]
+  torch::Tensor agent_references;                  // [B, agent tokens, 2] with query selection, else undefined
   const torch::Tensor& operator[](QueryGroup g) const { return groups[static_cast<int>(g)]; }
 };
 // hidden [B, N, d], positions [B, Q] (query_positions) → per group [B, tokens, d].
