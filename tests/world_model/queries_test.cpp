@@ -135,7 +135,7 @@ TEST(WorldQueryEncoder, HistoryIsAddedAndEgoIsFused) {
 
 TEST(WorldQueryEncoder, AgentSeedsMoveTheAgentRowsOnly) {
   // The encoder treats each query on its own (cross-attention to the visual tokens, per-query
-  // MLPs, fusions), so seeds added to the agent rows of both banks change those rows alone.
+  // MLPs, fusions), so seeds added to the agent rows of the bank change those rows alone.
   WorldModelConfig c = small_encoder_config();
   torch::manual_seed(0);
   WorldQueryEncoder encoder(c);
@@ -150,9 +150,7 @@ TEST(WorldQueryEncoder, AgentSeedsMoveTheAgentRowsOnly) {
   EXPECT_LT(moved.narrow(0, 0, occ).max().item<double>(), 1e-5);
   EXPECT_GT(moved.narrow(0, occ, agents).min().item<double>(), 1e-3);
   EXPECT_LT(moved.narrow(0, occ + agents, c.queries.goal).max().item<double>(), 1e-5);
-  const torch::Tensor dream_moved = (seeded.dream - plain.dream).abs().amax({0, 2});  // same in the dream bank
-  EXPECT_LT(dream_moved.narrow(0, 0, occ).max().item<double>(), 1e-5);
-  EXPECT_GT(dream_moved.narrow(0, occ, agents).min().item<double>(), 1e-3);
+  EXPECT_TRUE(torch::allclose(seeded.dream, plain.dream, 1e-5, 1e-5));
   EXPECT_THROW(encoder->forward(visual, ego, h, torch::zeros({1, agents, 32})), Error);
 }
 

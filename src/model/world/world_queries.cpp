@@ -68,30 +68,26 @@ torch::Tensor WorldQueryEncoderImpl::encode(const torch::Tensor& bank, VisualCro
   return q + history_feature.unsqueeze(1);
 }
 
-torch::Tensor WorldQueryEncoderImpl::seeded(const torch::Tensor& bank, const torch::Tensor& agent_seeds) const {
-  if (!agent_seeds.defined()) return bank;
-  // Both banks start with occ_tokens occupancy rows, then the agent rows.
-  const int64_t agents = agent_seeds.size(1), B = agent_seeds.size(0), Q = bank.size(1);
-  require(agent_seeds.dim() == 3 && agent_seeds.size(2) == bank.size(2) && occ_tokens_ + agents <= Q,
-          "world-query encoder: agent seeds must be [B, agent tokens, d]");
-  const torch::Tensor rows = bank.expand({B, Q, bank.size(2)});
-  return torch::cat({rows.narrow(1, 0, occ_tokens_), rows.narrow(1, occ_tokens_, agents) + agent_seeds,
-                     rows.narrow(1, occ_tokens_ + agents, Q - occ_tokens_ - agents)},
-                    1);
-}
-
 EncodedQueries WorldQueryEncoderImpl::forward(const torch::Tensor& visual, const torch::Tensor& ego,
                                               const torch::Tensor& history, const torch::Tensor& agent_seeds) {
   require(visual.dim() == 3 && visual.size(2) == world_queries.size(2),
           "world-query encoder: visual tokens must be [B, S, {}]", world_queries.size(2));
   require(ego.dim() == 2 && history.dim() == 2 && ego.size(0) == visual.size(0) && history.size(0) == visual.size(0),
           "world-query encoder: ego and history must be [B, features] with the visual batch size");
-  require(!agent_seeds.defined() || agent_seeds.size(0) == visual.size(0),
-          "world-query encoder: agent seeds must have the visual batch size");
   const torch::Tensor e = ego_mlp->forward(ego), h = history_mlp->forward(history);
   EncodedQueries out;
-  out.world = encode(seeded(world_queries, agent_seeds), world_stack, visual, e, h);
-  if (dream_stack) out.dream = encode(seeded(dream_queries, agent_seeds), dream_stack, visual, e, h);
+  torch::Tensor world_bank = world_queries;
+  if (agent_seeds.defined()) {
+    const int64_t agents = agent_seeds.size(1), B = visual.size(0), Q = world_queries.size(1);
+    require(agent_seeds.dim() == 3 && agent_seeds.size(0) == B && occ_tokens_ + agents <= Q,
+            "world-query encoder: agent seeds must be [B, agent tokens, d]");
+    const torch::Tensor bank = world_queries.expand({B, Q, world_queries.size(2)});
+    world_bank = torch::cat({bank.narrow(1, 0, occ_tokens_), bank.narrow(1, occ_tokens_, agents) + agent_seeds,
+                             bank.narrow(1, occ_tokens_ + agents, Q - occ_tokens_ - agents)},
+                            1);
+  }
+  out.world = encode(world_bank, world_stack, visual, e, h);
+  if (dream_stack) out.dream = encode(dream_queries, dream_stack, visual, e, h);
   return out;
 }
 

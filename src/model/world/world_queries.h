@@ -41,8 +41,7 @@ class WorldQueryEncoderImpl : public torch::nn::Module {
  public:
   explicit WorldQueryEncoderImpl(const WorldModelConfig& config);
   // visual [B, S, d] (the projector's output), ego [B, ego_dim], history [B, history_dim];
-  // agent_seeds [B, agent tokens, d] (query selection) are added to the agent rows of both banks
-  // (the future agents start from the same tokens).
+  // agent_seeds [B, agent tokens, d] (query selection) are added to the agent rows of the bank.
   EncodedQueries forward(const torch::Tensor& visual, const torch::Tensor& ego, const torch::Tensor& history,
                          const torch::Tensor& agent_seeds = {});
 
@@ -53,7 +52,6 @@ class WorldQueryEncoderImpl : public torch::nn::Module {
 
  private:
   int64_t occ_tokens_ = 0;
-  torch::Tensor seeded(const torch::Tensor& bank, const torch::Tensor& agent_seeds) const;  // → [B, Q, d]
   torch::Tensor encode(const torch::Tensor& bank, VisualCrossAttention& stack, const torch::Tensor& visual,
                        const torch::Tensor& ego_feature, const torch::Tensor& history_feature);
 };
@@ -79,7 +77,6 @@ torch::Tensor replace_query_embeddings(const torch::Tensor& embeddings, const to
 struct QueryStates {
   std::array<torch::Tensor, kQueryGroups> groups;  // each [B, tokens, d]
   torch::Tensor agent_references;                  // [B, agent tokens, 2] with query selection, else undefined
-                                                   // (both agent groups start from the same tokens)
   const torch::Tensor& operator[](QueryGroup g) const { return groups[static_cast<int>(g)]; }
 };
 // hidden [B, N, d], positions [B, Q] (query_positions) → per group [B, tokens, d].
