@@ -81,6 +81,7 @@ class WorldRunTest : public ::testing::Test {
     c["stage1b"]["steps"] = steps_1b;
     c["stage1b"]["warmup_steps"] = 2;
     c["stage1a"]["log_interval"] = c["stage1b"]["log_interval"] = 1;
+    c["vision_pretraining"]["enabled"] = false;  // its own test below
     return c.dump();
   }
   static WorldTrainOptions options(const std::string& name, const std::string& json, int64_t samples) {
@@ -198,12 +199,14 @@ TEST_F(WorldRunTest, AnswerDecodingWithTheCacheEqualsFullRecomputation) {
 
 TEST_F(WorldRunTest, TinyModelOverfitsAFewScenes) {
   const auto start = std::chrono::steady_clock::now();
-  // Two scenes, one frame each, a high learning rate and every head weighted 1 (the agent head's
-  // λ = 0.1, sgdrive.md §7, would leave it a tenth of the step): every term must fall fast.
+  // Two scenes, one frame each, a high learning rate and every head weighted 1 (the tiny preset's
+  // weights; the spec's agent λ = 0.1, sgdrive.md §7, would leave it a tenth of the step): every
+  // term must fall fast.
   nlohmann::json c = nlohmann::json::parse(config_json(4, 90));
   c["features"]["num_frames"] = 1;
   const std::string world_model = (dir_ / "overfit-world-model.json").string();
-  write_file_atomic(world_model, R"({"base": "tiny", "loss_weights": {"agent": 1}})");
+  // The released agent head: query selection needs the vision pretraining's proposals (its own test).
+  write_file_atomic(world_model, R"({"base": "tiny", "agent": {"query_selection": false}})");
   c["world_model"] = world_model;
   for (const char* stage : {"stage1a", "stage1b"}) {
     c[stage]["batch_size"] = 2;

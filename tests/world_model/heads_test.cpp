@@ -398,9 +398,10 @@ TEST(AgentHead, AnchorGridMustCoverTheAgentTokens) {
     ConfigReader r(preset.json, "test");
     read_config(r, c);
   };
-  EXPECT_NO_THROW(load(R"({"anchor_rings": 4, "anchor_bearings": 4})"));  // tiny: 16 agent tokens
-  EXPECT_THROW(load(R"({"anchor_rings": 4, "anchor_bearings": 3})"), Error);
-  EXPECT_THROW(load(R"({"anchor_rings": 4})"), Error);
+  EXPECT_NO_THROW(load(R"({"anchor_rings": 4, "anchor_bearings": 4, "query_selection": false})"));  // tiny: 16 agent tokens
+  EXPECT_THROW(load(R"({"anchor_rings": 4, "anchor_bearings": 3, "query_selection": false})"), Error);
+  EXPECT_THROW(load(R"({"anchor_rings": 4, "query_selection": false})"), Error);
+  EXPECT_THROW(load(R"({"anchor_rings": 4, "anchor_bearings": 4, "query_selection": true})"), Error);
 }
 
 TEST(AgentTruth, FromTargets) {
@@ -487,7 +488,7 @@ TEST(WorldHeads, TinyForwardLossAndBackward) {
   auto gen = generator(4);
   WorldLoss loss = heads->loss(p, t, gen);
   const double expected = loss.occ.total.item<double>() + loss.occ_future.total.item<double>() +
-                          0.1 * (loss.agent.total.item<double>() + loss.agent_future.total.item<double>()) +
+                          c.loss_weights.agent * (loss.agent.total.item<double>() + loss.agent_future.total.item<double>()) +
                           loss.goal.item<double>();
   EXPECT_NEAR(loss.total.item<double>(), expected, 1e-4);
   EXPECT_EQ(loss.occ_future.bce.item<double>(), 0.0);
