@@ -33,23 +33,21 @@ struct DemoRequest {
   std::string out = "out/demo";
   std::string preset = "tiny";  // demo preset: tiny (≤ 15 min on 2 cores) or bench (the README's figures)
   std::string data;             // an existing data set instead of the preset's generated one
-  std::string vision_data;      // the vision pretraining's data set; empty: generated with the preset's data, else --data
   std::string config;           // an SGDrive run config (configs/sgdrive/ name or file) instead of the preset's
   int threads = 0;
   int figures = 3;
   bool ablations = false;       // run the §11 ablations (always with the bench preset)
 };
 
-// What a demo preset runs: the world presets of the data set and of the vision pretraining's
-// images (used when the run config turns that stage on), the SGDrive run config (configs/sgdrive/)
-// and whether the ablations of §11 follow.
+// What a demo preset runs: the world preset, the SGDrive run config (configs/sgdrive/) and
+// whether the ablations of §11 follow.
 struct DemoPlan {
-  std::string world, vision_world, sgdrive;
+  std::string world, sgdrive;
   bool ablations = false;
 };
 DemoPlan demo_plan(const std::string& preset) {
-  if (preset == "tiny") return {"tiny", "tiny-vision", "tiny", false};
-  if (preset == "bench") return {"tiny", "tiny-vision", "tiny-bench", true};
+  if (preset == "tiny") return {"tiny", "tiny", false};
+  if (preset == "bench") return {"tiny", "tiny-bench", true};
   fail("--preset '{}': expected tiny or bench", preset);
 }
 
@@ -175,14 +173,6 @@ void run_demo(const DemoRequest& request) {
   if (!request.data.empty()) require(fs::is_regular_file(data), "--data {}: no such data set", data);
   if (!fs::exists(data)) run_generate({plan.world, data, -1, request.threads});
   else fmt::print("{} exists\n", data);
-  // The vision pretraining's images: a larger world of its own beside a generated data set; with
-  // --data, that data set's train split unless --vision-data names another.
-  std::string vision_data = request.vision_data;
-  if (vision_data.empty() && request.data.empty()) {
-    vision_data = out + "/vision.sqlite";
-    if (!fs::exists(vision_data)) run_generate({plan.vision_world, vision_data, -1, request.threads});
-    else fmt::print("{} exists\n", vision_data);
-  }
 
   step(2, "train the ego-status MLP baseline");
   EgoMlpTrainOptions mlp;
@@ -195,7 +185,6 @@ void run_demo(const DemoRequest& request) {
   step(3, "SGDrive stage 1 (world queries, heads, trajectory text)");
   WorldTrainOptions world;
   world.data = data;
-  world.vision_data = vision_data;
   world.out = runs + "/world";
   world.config = plan.sgdrive;
   world.resume = fs::exists(world.out + "/config.json");
@@ -265,9 +254,6 @@ void add_demo(CLI::App& app) {
   cmd->add_option("--preset", request->preset, "tiny (about 15 min on 2 cores) or bench (longer training: the README's figures)")
       ->capture_default_str();
   cmd->add_option("--data", request->data, "Use this data set (train and test splits) instead of generating the preset's");
-  cmd->add_option("--vision-data", request->vision_data,
-                  "Data set whose train split the vision pretraining uses (default: the generated 'tiny-vision' "
-                  "world, or --data's train split when --data is given)");
   cmd->add_option("--config", request->config,
                   "SGDrive run config instead of the preset's: a configs/sgdrive name or a JSON file, which may "
                   "start from a built-in one ({\"base\": \"tiny\", ...})");

@@ -18,7 +18,6 @@ JSON
 write_short_run_config() {
   cat > "$1" <<'JSON'
 {"base": "tiny", "features": {"num_frames": 1},
- "vision_pretraining": {"train": {"steps": 2, "batch_size": 2, "warmup_steps": 1, "log_interval": 1}},
  "stage1a": {"steps": 1, "batch_size": 2, "warmup_steps": 1, "log_interval": 1},
  "stage1b": {"steps": 2, "batch_size": 2, "warmup_steps": 1, "log_interval": 1},
  "stage2": {"train": {"epochs": 2, "warmup_steps": 1, "log_interval": 1}},

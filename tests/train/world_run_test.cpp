@@ -81,7 +81,6 @@ class WorldRunTest : public ::testing::Test {
     c["stage1b"]["steps"] = steps_1b;
     c["stage1b"]["warmup_steps"] = 2;
     c["stage1a"]["log_interval"] = c["stage1b"]["log_interval"] = 1;
-    c["vision_pretraining"]["enabled"] = false;  // its own test below
     return c.dump();
   }
   static WorldTrainOptions options(const std::string& name, const std::string& json, int64_t samples) {
@@ -199,14 +198,12 @@ TEST_F(WorldRunTest, AnswerDecodingWithTheCacheEqualsFullRecomputation) {
 
 TEST_F(WorldRunTest, TinyModelOverfitsAFewScenes) {
   const auto start = std::chrono::steady_clock::now();
-  // Two scenes, one frame each, a high learning rate and every head weighted 1 (the tiny preset's
-  // weights; the spec's agent λ = 0.1, sgdrive.md §7, would leave it a tenth of the step): every
-  // term must fall fast.
+  // Two scenes, one frame each, a high learning rate and every head weighted 1 (the agent head's
+  // λ = 0.1, sgdrive.md §7, would leave it a tenth of the step): every term must fall fast.
   nlohmann::json c = nlohmann::json::parse(config_json(4, 90));
   c["features"]["num_frames"] = 1;
   const std::string world_model = (dir_ / "overfit-world-model.json").string();
-  // The released agent head: query selection needs the vision pretraining's proposals (its own test).
-  write_file_atomic(world_model, R"({"base": "tiny", "agent": {"query_selection": false}})");
+  write_file_atomic(world_model, R"({"base": "tiny", "loss_weights": {"agent": 1}})");
   c["world_model"] = world_model;
   for (const char* stage : {"stage1a", "stage1b"}) {
     c[stage]["batch_size"] = 2;
@@ -242,6 +239,8 @@ TEST_F(WorldRunTest, VisionPretrainingFitsAFewImagesAndResumesExactly) {
   // 30 pretraining steps on 2 images, then 2 + 2 steps of 1a / 1b; a second run is stopped after
   // 15 pretraining steps (as if killed after its checkpoint) and resumed.
   nlohmann::json c = nlohmann::json::parse(config_json(2, 2));
+  // With query selection, so that the pretrained head is the model's own and stages 1a / 1b read it.
+  c["world_model"] = "tiny-selection";
   c["vision_pretraining"] = {{"enabled", true},
                              {"train", {{"steps", 30}, {"batch_size", 2}, {"lr", 5e-3}, {"log_interval", 1}}}};
   const WorldTrainReport full = train_world(options("vision-full", c.dump(), 2));
@@ -275,6 +274,7 @@ TEST_F(WorldRunTest, VisionPretrainingFitsAFewImagesAndResumesExactly) {
   const auto pa = a.model->named_parameters(), pb = b.model->named_parameters();
   ASSERT_EQ(pa.size(), pb.size());
   for (const auto& item : pa) EXPECT_TRUE(torch::equal(item.value(), pb[item.key()])) << item.key();
+  EXPECT_TRUE(pa.contains("image_objects.linear.weight"));
 
   // The cells are the visual tokens only with one tile per image.
   c["tiling"]["max_tiles"] = 2;
