@@ -82,7 +82,7 @@ ImageObjectExample image_object_example(const Scene& scene, const std::string& c
   const Frame& now = scene.current();
   const CameraImage* cam = now.sensors.camera(camera);
   require(cam != nullptr, "scene {}: the current frame has no camera '{}'", scene.metadata.token, camera);
-  return {scene.metadata.token, cam->image, image_objects(cam->calibration, now.annotations, grid, grid, max_range_m)};
+  return {cam->image, image_objects(cam->calibration, now.annotations, grid, grid, max_range_m)};
 }
 
 std::map<std::string, double> image_object_scores(const std::vector<ImageObjects>& truth,

@@ -30,7 +30,6 @@ ImageObjects image_objects(const CameraCalibration& camera, const std::vector<An
 
 // One pretraining example: a scene's current-frame image from `camera` and its cells (grid × grid).
 struct ImageObjectExample {
-  std::string token;  // the scene's
   Image image;
   ImageObjects objects;
 };

@@ -20,10 +20,11 @@
 
 namespace sgdrive {
 
-// The tiny preset's vision pretraining (features/image_objects.h, model/world/image_object_head.h;
-// not in the paper, whose tower is InternViT's pretrained one): before stage 1a the vision tower
-// and projector learn, through a linear head discarded afterwards, which agent each visual token
-// shows and where it stands. Needs one tile per image, so that the cells are the tokens.
+// The vision pretraining (features/image_objects.h, model/world/image_object_head.h; on in the
+// tiny-vision run config; not in the paper, whose tower is InternViT's pretrained one): before
+// stage 1a the vision tower and projector learn, through a linear read-out (the model's own with
+// agent.query_selection, else discarded afterwards), which agent each visual token shows and
+// where it stands. Needs one tile per image, so that the cells are the tokens.
 struct VisionPretrainingConfig {
   bool enabled = false;
   double max_range_m = 40;        // agents farther than this give no target

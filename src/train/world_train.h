@@ -35,7 +35,7 @@ struct StageReport {
 struct WorldTrainReport {
   int64_t samples = 0;
   double load_seconds = 0;
-  StageReport vision, stage1a, stage1b;  // vision: the tiny preset's vision pretraining, when on
+  StageReport vision, stage1a, stage1b;  // vision: the vision pretraining, when the config turns it on
   std::map<std::string, double> evaluation;  // world-head figures on eval_split (empty if not run)
   std::map<std::string, double> vision_evaluation;  // the pretraining head's cells on eval_split (image_objects.h)
   std::string checkpoint;                    // the final stage-1b checkpoint folder
