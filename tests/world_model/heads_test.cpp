@@ -362,6 +362,30 @@ TEST(QuerySelection, TheMostAgentLikeTokensAndTheirProposedCentres) {
   EXPECT_THROW(select_agent_tokens(*head, newest, 5), Error);
 }
 
+TEST(QuerySelection, SuppressionSkipsProposalsNearABetterOne) {
+  // The head above: objectness rises with token[0], the proposed centre is (token[1], token[2]).
+  ImageObjectHead head(3);
+  {
+    torch::NoGradGuard no_grad;
+    head->linear->weight.zero_();
+    head->linear->bias.zero_();
+    head->linear->weight[3][0] = -1;
+    head->linear->weight[4][1] = head->linear->weight[5][2] = 0.1;
+  }
+  // Objectness order t0, t1, t2, t3; t1 proposes a centre 1 m from t0's.
+  const torch::Tensor newest =
+      torch::tensor({3.0, 10.0, 0.0, 2.0, 10.0, 1.0, 1.0, 20.0, 0.0, 0.0, 30.0, 0.0}).view({1, 4, 3});
+  auto chosen = [&](int64_t count, double radius) {
+    const torch::Tensor x = select_agent_tokens(*head, newest, count, radius).references.select(2, 0).round();
+    return std::vector<float>(x.data_ptr<float>(), x.data_ptr<float>() + count);
+  };
+  EXPECT_EQ(chosen(2, 0), (std::vector<float>{10, 10}));  // off: the top two
+  EXPECT_EQ(chosen(2, 2), (std::vector<float>{10, 20}));  // t1 is passed over
+  EXPECT_EQ(chosen(2, 0.5), (std::vector<float>{10, 10}));  // 1 m apart: both kept
+  EXPECT_EQ(chosen(4, 2), (std::vector<float>{10, 20, 30, 10}));  // the passed-over fill what is left
+  EXPECT_EQ(chosen(2, 15), (std::vector<float>{10, 30}));  // t1 and t2 within 15 m of t0
+}
+
 TEST(AgentHead, AnchoredCentresStartAtTheirCellsAndReachOneCell) {
   AgentHeadConfig c = tiny().agent;
   c.anchor_rings = 2, c.anchor_bearings = 2, c.anchor_fov_deg = 60;  // x_max 32: rings of 16 m, bearings of 30°

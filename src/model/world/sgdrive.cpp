@@ -1,5 +1,9 @@
 #include "model/world/sgdrive.h"
 
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
 #include "common/error.h"
 
 namespace sgdrive::world_model {
@@ -7,6 +11,33 @@ namespace {
 
 bool same_counts(const QueryCounts& a, const QueryCounts& b) {
   return a.occ == b.occ && a.agent == b.agent && a.goal == b.goal && a.dream_world == b.dream_world;
+}
+
+// Per sample, `count` token indices in objectness order [B, T] where a token whose proposed centre
+// ([B, T, 2]) lies within `radius_m` of an already chosen one is passed over; the passed-over
+// tokens fill what is left, again in objectness order. Greedy non-maximum suppression, as a
+// two-stage detector applies to its proposals: the cells of one agent all propose about the
+// same centre, and without it the queries start as duplicates of the nearest agent.
+torch::Tensor suppressed_top(const torch::Tensor& objectness, const torch::Tensor& centres, int64_t count, double radius_m) {
+  const torch::Tensor order = objectness.argsort(1, /*descending=*/true).cpu();
+  const torch::Tensor xy = centres.to(torch::kCPU, torch::kFloat32).contiguous();
+  const auto o = order.accessor<int64_t, 2>();
+  const auto c = xy.accessor<float, 3>();
+  torch::Tensor chosen = torch::empty({order.size(0), count}, torch::kLong);
+  auto out = chosen.accessor<int64_t, 2>();
+  for (int64_t b = 0; b < order.size(0); ++b) {
+    std::vector<int64_t> kept, passed;
+    for (int64_t r = 0; r < order.size(1); ++r) {
+      const int64_t t = o[b][r];
+      const bool near = std::any_of(kept.begin(), kept.end(), [&](int64_t k) {
+        return std::hypot(c[b][t][0] - c[b][k][0], c[b][t][1] - c[b][k][1]) < radius_m;
+      });
+      (near ? passed : kept).push_back(t);
+    }
+    kept.insert(kept.end(), passed.begin(), passed.end());
+    for (int64_t q = 0; q < count; ++q) out[b][q] = kept[q];
+  }
+  return chosen.to(objectness.device());
 }
 
 }  // namespace
@@ -22,12 +53,16 @@ SGDriveImpl::SGDriveImpl(const vlm::VlmConfig& vlm_config, const WorldModelConfi
     image_objects = register_module("image_objects", ImageObjectHead(world_config.hidden));
 }
 
-SelectedTokens select_agent_tokens(ImageObjectHeadImpl& head, const torch::Tensor& newest, int64_t count) {
+SelectedTokens select_agent_tokens(ImageObjectHeadImpl& head, const torch::Tensor& newest, int64_t count,
+                                   double suppression_m) {
   require(count <= newest.size(1), "SGDrive: query selection needs {} agent tokens out of a tile's {}", count,
           newest.size(1));
   const ImageObjectPrediction proposals = head.forward(newest);
   const torch::Tensor objectness = 1 - proposals.logits.softmax(-1).select(-1, kAgentNoObject);
-  const torch::Tensor index = std::get<1>(objectness.topk(count, 1)).unsqueeze(2);
+  const torch::Tensor index =
+      (suppression_m > 0 ? suppressed_top(objectness, proposals.centres, count, suppression_m)
+                         : std::get<1>(objectness.topk(count, 1)))
+          .unsqueeze(2);
   return {newest.gather(1, index.expand({-1, -1, newest.size(2)})),
           proposals.centres.gather(1, index.expand({-1, -1, 2})).detach()};
 }
@@ -48,7 +83,7 @@ SGDriveOutput SGDriveImpl::forward(const WorldBatch& batch, vlm::KvCache* cache)
     if (image_objects) {
       // The sample's last tile: its newest frame (that frame's thumbnail when it has several tiles).
       const torch::Tensor newest = images.reshape({b, -1, images.size(1), images.size(2)}).select(1, -1);
-      selected = select_agent_tokens(*image_objects, newest, config_.queries.agent);
+      selected = select_agent_tokens(*image_objects, newest, config_.queries.agent, config_.agent.selection_suppression_m);
     }
     const EncodedQueries q = encoder->forward(visual, batch.ego, batch.history, selected.seeds);
     positions = query_positions(batch.layouts);

@@ -25,10 +25,13 @@ struct SGDriveOutput {
 // Query selection (AgentHeadConfig::query_selection): the `count` tokens of newest [B, T, d] that
 // the image object head calls most likely an agent (1 − p(no object)), as seeds for the agent
 // queries, and their proposed centres, without gradient (the proposals stay the pretraining's).
+// suppression_m > 0: a token proposing a centre within that distance of a better one's is taken
+// only when fewer than `count` tokens are left otherwise (AgentHeadConfig::selection_suppression_m).
 struct SelectedTokens {
   torch::Tensor seeds, references;  // [B, count, d], [B, count, 2]
 };
-SelectedTokens select_agent_tokens(ImageObjectHeadImpl& head, const torch::Tensor& newest, int64_t count);
+SelectedTokens select_agent_tokens(ImageObjectHeadImpl& head, const torch::Tensor& newest, int64_t count,
+                                   double suppression_m = 0);
 
 class SGDriveImpl : public torch::nn::Module {
  public:

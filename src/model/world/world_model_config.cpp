@@ -93,6 +93,7 @@ void read_config(ConfigReader& r, AgentHeadConfig& c) {
   r.get("anchor_fov_deg", c.anchor_fov_deg, 1e-3, 180.0);
   r.get("query_selection", c.query_selection);
   r.get("reference_offset_m", c.reference_offset_m, 1e-3, 1000.0);
+  r.get("selection_suppression_m", c.selection_suppression_m, 0.0, 1000.0);
   r.finish();
   require((c.anchor_rings == 0) == (c.anchor_bearings == 0),
           "{}: fields 'anchor_rings' and 'anchor_bearings' must both be 0 (no anchors) or both positive", r.where());

@@ -104,6 +104,9 @@ struct AgentHeadConfig {
   // plus at most reference_offset_m per axis. The future agents keep the released head.
   bool query_selection = false;
   double reference_offset_m = 8;
+  // > 0: non-maximum suppression of the proposals at this centre distance (sgdrive.h), so the
+  // queries start at distinct proposed agents rather than at several cells of the nearest one.
+  double selection_suppression_m = 0;
 };
 
 // §6.2 matching cost and loss.
