@@ -85,7 +85,8 @@ endfunction()
 
 # Training (optimiser, schedules, checkpoints, the ego-MLP baseline, the world figure of a run): a
 # torch target like model/.
-sgdrive_library(sgdrive_train train sgdrive_model sgdrive_agents sgdrive_features sgdrive_report ${TORCH_LIBRARIES})
+sgdrive_library(sgdrive_train train sgdrive_model sgdrive_agents sgdrive_features sgdrive_report sgdrive_world
+                ${TORCH_LIBRARIES})
 target_precompile_headers(sgdrive_train REUSE_FROM sgdrive_model)
 
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/cli/*.cpp)

@@ -71,7 +71,7 @@ void add_train_world(CLI::App& train) {
   cmd->add_option("--out", options->out, "Run folder: config.json, vision/ (when on), stage1a/, stage1b/ (log.jsonl, checkpoints)")
       ->required();
   cmd->add_option("--config", options->config,
-                  "Run config: a preset (tiny, tiny-vision, tiny-bench, sgdrive-2b) or a JSON file {vlm, world_model, tokenizer, tiling, "
+                  "Run config: a preset (tiny, tiny-bench, sgdrive-2b) or a JSON file {vlm, world_model, tokenizer, tiling, "
                   "features, qa, vision_pretraining, run_stage1a, stage1a, stage1b}")
       ->capture_default_str();
   cmd->add_option("--vision-data", options->vision_data,

@@ -41,7 +41,7 @@ PresetJson load_preset_json(const std::string& group, const std::string& name_or
   if (!json.is_object() || !json.contains("base")) return {json, where};
   // {"base": "tiny", ...}: the built-in preset with the file's other keys merged in (RFC 7386
   // merge patch: objects merge key by key, any other value replaces), so a variant states only
-  // what it changes. Built-in variants (tiny-selection, tiny-vision) are written the same way.
+  // what it changes. Built-in variants (the run config tiny-bench) are written the same way.
   const nlohmann::json& base = json["base"];
   require(base.is_string(), "{}: field 'base' must be the name of a built-in {}", where, what);
   const auto found = std::find_if(builtin.begin(), builtin.end(), [&](const BuiltinPreset& p) { return p.name == base; });

@@ -117,18 +117,22 @@ int predicted_class(const AgentPrediction& p) {
                           p.probability.begin());
 }
 
-bool is_detection(const AgentPrediction& p) {
+float confidence(const AgentPrediction& p) { return p.probability[size_t(predicted_class(p))]; }
+
+bool is_detection(const AgentPrediction& p, std::optional<double> threshold) {
+  if (threshold) return confidence(p) >= *threshold;
   return std::max_element(p.probability.begin(), p.probability.end()) - p.probability.begin() != kAgentNoObject;
 }
 
-std::vector<AgentTarget> detections(const std::vector<AgentPrediction>& predictions) {
+std::vector<AgentTarget> detections(const std::vector<AgentPrediction>& predictions, std::optional<double> threshold) {
   std::vector<AgentTarget> out;
   for (const AgentPrediction& p : predictions)
-    if (is_detection(p)) out.push_back({predicted_class(p), p.box, ""});
+    if (is_detection(p, threshold)) out.push_back({predicted_class(p), p.box, ""});
   return out;
 }
 
-AgentScore::AgentScore(WorldEvalConfig config) : config_(std::move(config)) {}
+AgentScore::AgentScore(WorldEvalConfig config, std::optional<double> detection_threshold)
+    : config_(std::move(config)), detection_threshold_(detection_threshold) {}
 
 void AgentScore::add(const std::vector<AgentPrediction>& predictions, const std::vector<AgentTarget>& targets) {
   for (size_t i = 0; i < predictions.size(); ++i) check_prediction(predictions[i], i);
@@ -142,8 +146,8 @@ void AgentScore::add(const std::vector<AgentPrediction>& predictions, const std:
   std::vector<Vec2> detected;
   std::vector<int> detected_class;
   for (const AgentPrediction& p : predictions) {
-    ranked_.push_back({p.probability[predicted_class(p)], sample, predicted_class(p), centre(p.box)});
-    if (!is_detection(p)) continue;
+    ranked_.push_back({confidence(p), sample, predicted_class(p), centre(p.box)});
+    if (!is_detection(p, detection_threshold_)) continue;
     detected.push_back(centre(p.box));
     detected_class.push_back(predicted_class(p));
   }
@@ -268,6 +272,42 @@ WorldPrediction prior_prediction(const std::vector<WorldSample>& train, Vec2 goa
   return p;
 }
 
+double calibrated_detection_threshold(const std::vector<std::vector<AgentPrediction>>& predictions,
+                                      const std::vector<std::vector<AgentTarget>>& targets,
+                                      const WorldEvalConfig& config) {
+  require(predictions.size() == targets.size(), "detection threshold: {} predictions for {} target lists",
+          predictions.size(), targets.size());
+  double best = 0.95, best_f1 = -1;
+  for (int step = 19; step >= 1; --step) {  // 0.95 down to 0.05: a tie keeps the higher threshold
+    const double threshold = 0.05 * step;
+    AgentScore score(config, threshold);
+    for (size_t i = 0; i < predictions.size(); ++i) score.add(predictions[i], targets[i]);
+    if (score.f1() > best_f1) best = threshold, best_f1 = score.f1();
+  }
+  return best;
+}
+
+DetectionThresholds calibrate_detection_thresholds(const std::vector<WorldPrediction>& predictions,
+                                                   const std::vector<WorldSample>& samples,
+                                                   const WorldEvalConfig& config) {
+  require(predictions.size() == samples.size(), "detection thresholds: {} predictions for {} samples",
+          predictions.size(), samples.size());
+  auto calibrate = [&](std::vector<AgentPrediction> WorldPrediction::*group,
+                       std::vector<AgentTarget> WorldSample::*truth) -> std::optional<double> {
+    std::vector<std::vector<AgentPrediction>> p;
+    std::vector<std::vector<AgentTarget>> t;
+    for (size_t i = 0; i < samples.size(); ++i) {
+      if ((predictions[i].*group).empty()) continue;
+      p.push_back(predictions[i].*group);
+      t.push_back(samples[i].*truth);
+    }
+    if (p.empty()) return std::nullopt;
+    return calibrated_detection_threshold(p, t, config);
+  };
+  return {calibrate(&WorldPrediction::agents, &WorldSample::agents),
+          calibrate(&WorldPrediction::agents_future, &WorldSample::agents_future)};
+}
+
 namespace {
 
 void add_occupancy_figures(std::map<std::string, double>& out, const std::string& group, const OccupancyScore& s) {
@@ -282,6 +322,7 @@ void add_agent_figures(std::map<std::string, double>& out, const std::string& gr
   if (s.samples() == 0) return;
   out[group + "_targets"] = double(s.targets());
   out[group + "_detections"] = double(s.detected());
+  if (s.detection_threshold()) out[group + "_threshold"] = *s.detection_threshold();
   out[group + "_precision"] = s.precision();
   out[group + "_recall"] = s.recall();
   out[group + "_f1"] = s.f1();
@@ -297,7 +338,8 @@ void add_agent_figures(std::map<std::string, double>& out, const std::string& gr
 
 }  // namespace
 
-WorldEvaluator::WorldEvaluator(WorldEvalConfig config) : agents_(config), agents_future_(config), config_(config) {}
+WorldEvaluator::WorldEvaluator(WorldEvalConfig config, DetectionThresholds thresholds)
+    : agents_(config, thresholds.agent), agents_future_(config, thresholds.agent_future), config_(config) {}
 
 void WorldEvaluator::add(const WorldPrediction& prediction, const WorldSample& target) {
   ++samples_;

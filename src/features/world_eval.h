@@ -10,6 +10,7 @@
 #include <array>
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -59,10 +60,13 @@ struct AgentPrediction {
 
 // The most likely of the three real classes, and its probability (the detection's confidence).
 int predicted_class(const AgentPrediction& p);
-// A query is a detection when its most likely class of all four is not "no object".
-bool is_detection(const AgentPrediction& p);
+float confidence(const AgentPrediction& p);
+// A query is a detection when its confidence is at least `threshold`; without one (uncalibrated),
+// when its most likely class of all four is not "no object".
+bool is_detection(const AgentPrediction& p, std::optional<double> threshold = std::nullopt);
 // The detections as boxes with their predicted class (for figures).
-std::vector<AgentTarget> detections(const std::vector<AgentPrediction>& predictions);
+std::vector<AgentTarget> detections(const std::vector<AgentPrediction>& predictions,
+                                    std::optional<double> threshold = std::nullopt);
 
 // Detection figures over a data set. At the operating point (detections = is_detection), each
 // sample's detections and GT boxes are matched one-to-one, class-agnostically, by Hungarian
@@ -74,13 +78,14 @@ std::vector<AgentTarget> detections(const std::vector<AgentPrediction>& predicti
 // classes that have GT boxes.
 class AgentScore {
  public:
-  explicit AgentScore(WorldEvalConfig config = {});
+  explicit AgentScore(WorldEvalConfig config = {}, std::optional<double> detection_threshold = std::nullopt);
   void add(const std::vector<AgentPrediction>& predictions, const std::vector<AgentTarget>& targets);
 
   int samples() const { return static_cast<int>(targets_.size()); }
   int64_t targets() const { return target_count_; }
   int64_t detected() const { return detection_count_; }
   int64_t matched() const { return matched_; }
+  std::optional<double> detection_threshold() const { return detection_threshold_; }
   double precision() const;
   double recall() const;
   double f1() const;
@@ -96,6 +101,7 @@ class AgentScore {
     Vec2 centre;
   };
   WorldEvalConfig config_;
+  std::optional<double> detection_threshold_;
   int64_t target_count_ = 0, detection_count_ = 0, matched_ = 0, correct_class_ = 0;
   double centre_error_sum_ = 0;
   std::vector<Ranked> ranked_;                     // every query of every sample
@@ -139,13 +145,32 @@ OccupancyGrid majority_occupancy(const std::vector<const OccupancyGrid*>& grids)
 // reference for occupancy), no detections, and `goal`.
 WorldPrediction prior_prediction(const std::vector<WorldSample>& train, Vec2 goal);
 
+// The operating point of each agent group (is_detection): none, or calibrated on the train split.
+struct DetectionThresholds {
+  std::optional<double> agent, agent_future;
+};
+// The confidence threshold (a multiple of 0.05 in [0.05, 0.95]) at which the detections of
+// `predictions` score the best F1 against `targets` (one list per sample; the higher threshold on
+// a tie, so 0.95 when nothing is ever matched). A detector's operating point chosen on training
+// data: with ~1 target among 16 queries the class head's no-object margin is small and varies from
+// run to run, and the uncalibrated rule then detects all or nothing at the same ranking (mAP).
+double calibrated_detection_threshold(const std::vector<std::vector<AgentPrediction>>& predictions,
+                                      const std::vector<std::vector<AgentTarget>>& targets,
+                                      const WorldEvalConfig& config = {});
+// Both groups' thresholds from predictions of the samples (a group a prediction does not hold,
+// e.g. the future agents without dream queries, stays uncalibrated). Sizes must agree.
+DetectionThresholds calibrate_detection_thresholds(const std::vector<WorldPrediction>& predictions,
+                                                   const std::vector<WorldSample>& samples,
+                                                   const WorldEvalConfig& config = {});
+
 // All groups over a data set. figures() names each figure "<group>_<figure>": groups occ,
 // occ_future, agent, agent_future, goal; e.g. occ_iou, occ_future_precision, agent_recall,
 // agent_centre_error_m, agent_map, agent_ap_vehicle (mean over thresholds), goal_l1_m, plus the
-// counts samples, agent_targets, agent_detections. Groups never scored are left out.
+// counts samples, agent_targets, agent_detections, and agent_threshold when calibrated. Groups never
+// scored are left out.
 class WorldEvaluator {
  public:
-  explicit WorldEvaluator(WorldEvalConfig config = {});
+  explicit WorldEvaluator(WorldEvalConfig config = {}, DetectionThresholds thresholds = {});
   void add(const WorldPrediction& prediction, const WorldSample& target);
   std::map<std::string, double> figures() const;
 

@@ -62,9 +62,9 @@ std::vector<WorldPrediction> predict_world(world_model::SGDriveImpl& model, cons
 
 std::map<std::string, double> evaluate_world(world_model::SGDriveImpl& model, const std::vector<WorldSample>& samples,
                                              const world_model::BatchFormat& format, const WorldPrediction& prior,
-                                             int batch_size) {
+                                             int batch_size, const DetectionThresholds& thresholds) {
   const std::vector<WorldPrediction> predictions = predict_world(model, samples, format, batch_size);
-  WorldEvaluator evaluator, baseline, prior_evaluator;
+  WorldEvaluator evaluator({}, thresholds), baseline, prior_evaluator;
   for (size_t i = 0; i < samples.size(); ++i) {
     evaluator.add(predictions[i], samples[i]);
     baseline.add(trivial_prediction(samples[i], prior.goal), samples[i]);

@@ -23,11 +23,11 @@ std::vector<WorldPrediction> world_predictions(world_model::SGDriveImpl& model, 
 std::vector<WorldPrediction> predict_world(world_model::SGDriveImpl& model, const std::vector<WorldSample>& samples,
                                            const world_model::BatchFormat& format, int batch_size);
 
-// The model's figures under their WorldEvaluator names, the trivial baseline's (all-free, no
-// detections, the mean goal: prior.goal) as "baseline_<name>" and the train prior's
-// (prior_prediction) as "prior_<name>".
+// The model's figures under their WorldEvaluator names (its detections at `thresholds`), the
+// trivial baseline's (all-free, no detections, the mean goal: prior.goal) as "baseline_<name>" and
+// the train prior's (prior_prediction) as "prior_<name>".
 std::map<std::string, double> evaluate_world(world_model::SGDriveImpl& model, const std::vector<WorldSample>& samples,
                                              const world_model::BatchFormat& format, const WorldPrediction& prior,
-                                             int batch_size);
+                                             int batch_size, const DetectionThresholds& thresholds = {});
 
 }  // namespace sgdrive

@@ -21,13 +21,14 @@ std::string iou_text(const WorldFigurePanel& panel) {
   return std::isnan(iou) ? "n/a" : fmt::format("{:.3f}", iou);
 }
 
-WorldFigurePanel current_panel(const WorldSample& sample, const WorldPrediction& prediction, const QueryCounts& queries) {
+WorldFigurePanel current_panel(const WorldSample& sample, const WorldPrediction& prediction, const QueryCounts& queries,
+                               std::optional<double> threshold) {
   WorldFigurePanel panel;
   panel.label = "t";
   panel.truth = sample.occupancy;
   panel.predicted = prediction.occupancy;
   panel.agents = sample.agents;
-  panel.predicted_agents = detections(prediction.agents);
+  panel.predicted_agents = detections(prediction.agents, threshold);
   if (queries.goal > 0) {
     panel.goal = sample.goal;
     panel.predicted_goal = prediction.goal;
@@ -37,13 +38,14 @@ WorldFigurePanel current_panel(const WorldSample& sample, const WorldPrediction&
 }
 
 // In the future frame's own ego frame (sgdrive.md §6.1 step 3, §6.2), like its targets.
-WorldFigurePanel future_panel(const WorldSample& sample, const WorldPrediction& prediction, int future_idx) {
+WorldFigurePanel future_panel(const WorldSample& sample, const WorldPrediction& prediction, int future_idx,
+                              std::optional<double> threshold) {
   WorldFigurePanel panel;
   panel.label = fmt::format("t+{} s", future_idx);  // one future_idx is 1 s (features/sample.h)
   panel.truth = sample.occupancy_future;
   panel.predicted = prediction.occupancy_future;
   panel.agents = sample.agents_future;
-  panel.predicted_agents = detections(prediction.agents_future);
+  panel.predicted_agents = detections(prediction.agents_future, threshold);
   return panel;
 }
 
@@ -61,8 +63,9 @@ Image render_world_prediction(const std::string& world_run, const std::string& d
 
   WorldFigure figure;
   figure.grid = features.occupancy;
-  figure.panels.push_back(current_panel(sample, prediction, features.queries));
-  if (features.queries.dream_world) figure.panels.push_back(future_panel(sample, prediction, features.future_idx));
+  figure.panels.push_back(current_panel(sample, prediction, features.queries, run.thresholds.agent));
+  if (features.queries.dream_world)
+    figure.panels.push_back(future_panel(sample, prediction, features.future_idx, run.thresholds.agent_future));
   figure.camera = sample.images.back();
   figure.title = "scene " + token + "  occupancy IoU:";
   for (const WorldFigurePanel& panel : figure.panels) figure.title += " " + panel.label + " " + iou_text(panel);

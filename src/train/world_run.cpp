@@ -20,6 +20,7 @@
 #include "train/trainer.h"
 #include "train/world_evaluation.h"
 #include "train/world_train.h"
+#include "world/generate.h"
 
 namespace sgdrive {
 namespace {
@@ -176,6 +177,7 @@ void start_at_voxel_prior(SGDrive& model, const std::vector<WorldSample>& sample
 
 void read_config(ConfigReader& reader, VisionPretrainingConfig& config) {
   reader.get("enabled", config.enabled);
+  reader.get("world", config.world);
   reader.get("max_range_m", config.max_range_m, 0.0, 1000.0);
   reader.get("no_object_weight", config.no_object_weight, 0.0, 1.0);
   reader.section("train", config.train);
@@ -297,13 +299,60 @@ world_model::BatchFormat batch_format(const WorldRunConfig& config, const Tokeni
   return format;
 }
 
+namespace {
+
+constexpr const char* kThresholdsFile = "detection_thresholds.json";
+
+nlohmann::json thresholds_json(const DetectionThresholds& t) {
+  auto value = [](std::optional<double> v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
+  return {{"agent", value(t.agent)}, {"agent_future", value(t.agent_future)}};
+}
+
+DetectionThresholds read_thresholds(const std::string& path) {
+  if (!fs::exists(path)) return {};  // a run from before the calibration: the uncalibrated rule
+  const nlohmann::json j = read_json_file(path);
+  auto field = [&](const char* key) -> std::optional<double> {
+    require(j.is_object() && j.contains(key), "{}: missing field '{}'", path, key);
+    if (j[key].is_null()) return std::nullopt;
+    require(j[key].is_number() && j[key].get<double>() > 0 && j[key].get<double>() <= 1,
+            "{}: field '{}' must be null or a probability in (0, 1]", path, key);
+    return j[key].get<double>();
+  };
+  return {field("agent"), field("agent_future")};
+}
+
+// The agent groups' operating points, from the trained model's predictions of at most 256 train
+// samples spread evenly over the split (features/world_eval.h).
+DetectionThresholds calibrate_on_train(SGDrive& model, const std::vector<WorldSample>& samples,
+                                       const world_model::BatchFormat& format, int batch_size) {
+  const size_t n = std::min<size_t>(samples.size(), 256);
+  std::vector<WorldSample> subset;
+  for (size_t i = 0; i < n; ++i) subset.push_back(samples[i * samples.size() / n]);
+  return calibrate_detection_thresholds(predict_world(*model, subset, format, batch_size), subset);
+}
+
+}  // namespace
+
 WorldRun load_world_run(const std::string& run_dir) {
   const std::string config_path = (fs::path(run_dir) / "config.json").string();
   WorldRunConfig config = parse_world_run_config(read_file(config_path), config_path);
-  WorldRun run{config, sgdrive_tokenizer(config.tokenizer), make_sgdrive(config)};
+  WorldRun run{config, sgdrive_tokenizer(config.tokenizer), make_sgdrive(config),
+               read_thresholds((fs::path(run_dir) / kThresholdsFile).string())};
   load_model_weights(latest_checkpoint((fs::path(run_dir) / "stage1b").string()), *run.model);
   run.model->eval();
   return run;
+}
+
+// The data set of the vision pretraining's images (VisionPretrainingConfig::world).
+std::string vision_data_path(const VisionPretrainingConfig& config, const WorldTrainOptions& options) {
+  if (!options.vision_data.empty()) return options.vision_data;
+  if (config.world.empty()) return options.data;
+  const std::string path = (fs::path(options.out) / "vision_world.sqlite").string();
+  if (!fs::exists(path)) {
+    spdlog::info("generating the '{}' world for the vision pretraining: {}", config.world, path);
+    generate_dataset(load_world_preset(config.world), path, options.threads);
+  }
+  return path;
 }
 
 WorldTrainReport train_world(const WorldTrainOptions& options) {
@@ -339,7 +388,7 @@ WorldTrainReport train_world(const WorldTrainOptions& options) {
   const bool resume_1b = has_checkpoint((fs::path(options.out) / "stage1b").string());
   const bool resume_1a = has_checkpoint((fs::path(options.out) / "stage1a").string());
   if (config.vision_pretraining.enabled && !resume_1a && !resume_1b) {
-    const Dataset vision_data(options.vision_data.empty() ? options.data : options.vision_data);
+    const Dataset vision_data(vision_data_path(config.vision_pretraining, options));
     const std::vector<ImageObjectExample> images =
         load_image_object_examples(vision_data, options.split, config, options.threads, options.max_samples);
     std::vector<ImageObjectExample> eval_images;
@@ -361,14 +410,17 @@ WorldTrainReport train_world(const WorldTrainOptions& options) {
                                options, config_json);
   report.checkpoint = latest_checkpoint((fs::path(options.out) / "stage1b").string());
   report.complete = report.stage1b.steps == report.stage1b.total_steps;
-  if (report.complete && evaluate) {
+  if (!report.complete) return report;
+  model->eval();
+  const DetectionThresholds thresholds = calibrate_on_train(model, samples, format, config.stage1b.batch_size);
+  write_file_atomic((fs::path(options.out) / kThresholdsFile).string(), thresholds_json(thresholds).dump(2) + "\n");
+  if (evaluate) {
     std::vector<Vec2> goals;
     for (const WorldSample& s : samples) goals.push_back(s.goal);
-    model->eval();
     report.evaluation =
         evaluate_world(*model, load_world_samples(dataset, options.eval_split, config.features, options.threads,
                                                   options.max_samples),
-                       format, prior_prediction(samples, mean_goal(goals)), config.stage1b.batch_size);
+                       format, prior_prediction(samples, mean_goal(goals)), config.stage1b.batch_size, thresholds);
     write_file_atomic((fs::path(options.out) / ("eval-" + options.eval_split + ".json")).string(),
                       nlohmann::json(report.evaluation).dump(2) + "\n");
   }

@@ -10,6 +10,7 @@
 
 #include "features/image_objects.h"
 #include "features/sample.h"
+#include "features/world_eval.h"
 #include "model/vlm/image_preprocess.h"
 #include "model/vlm/vlm_config.h"
 #include "model/world/sgdrive.h"
@@ -21,12 +22,15 @@
 namespace sgdrive {
 
 // The vision pretraining (features/image_objects.h, model/world/image_object_head.h; on in the
-// tiny-vision run config; not in the paper, whose tower is InternViT's pretrained one): before
+// tiny run configs, off in sgdrive-2b; not in the paper, whose tower is InternViT's pretrained one): before
 // stage 1a the vision tower and projector learn, through a linear read-out (the model's own with
 // agent.query_selection, else discarded afterwards), which agent each visual token shows and
 // where it stands. Needs one tile per image, so that the cells are the tokens.
 struct VisionPretrainingConfig {
   bool enabled = false;
+  // Where its images come from: --vision-data when given, else this configs/world preset,
+  // generated once into RUN/vision_world.sqlite, else (empty) the training data set's own split.
+  std::string world;
   double max_range_m = 40;        // agents farther than this give no target
   double no_object_weight = 0.1;  // CE weight of the empty cells
   TrainConfig train;
@@ -79,6 +83,7 @@ struct WorldRun {
   WorldRunConfig config;
   Tokenizer tokenizer;
   world_model::SGDrive model{nullptr};
+  DetectionThresholds thresholds;  // RUN/detection_thresholds.json, calibrated after stage 1b
 };
 WorldRun load_world_run(const std::string& run_dir);
 

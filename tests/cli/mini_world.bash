@@ -14,10 +14,11 @@ JSON
 }
 
 # write_short_run_config OUT: the tiny SGDrive run config with one camera frame and a few steps
-# per stage, for end-to-end CLI tests.
+# per stage (the vision pretraining on the data set's own images), for end-to-end CLI tests.
 write_short_run_config() {
   cat > "$1" <<'JSON'
 {"base": "tiny", "features": {"num_frames": 1},
+ "vision_pretraining": {"world": "", "train": {"steps": 2, "batch_size": 2, "warmup_steps": 1, "log_interval": 1}},
  "stage1a": {"steps": 1, "batch_size": 2, "warmup_steps": 1, "log_interval": 1},
  "stage1b": {"steps": 2, "batch_size": 2, "warmup_steps": 1, "log_interval": 1},
  "stage2": {"train": {"epochs": 2, "warmup_steps": 1, "log_interval": 1}},

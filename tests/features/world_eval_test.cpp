@@ -66,6 +66,45 @@ TEST(ThresholdOccupancy, OccupiedFromTheThresholdOn) {
   EXPECT_THROW(threshold_occupancy({0.2f, std::numeric_limits<float>::quiet_NaN()}, 1, 1, 2), Error);
 }
 
+TEST(AgentPrediction, DetectionAtAThreshold) {
+  const AgentPrediction p = prediction(0, 0, {0.2f, 0.3f, 0.1f, 0.4f});
+  EXPECT_FLOAT_EQ(confidence(p), 0.3f);
+  EXPECT_FALSE(is_detection(p));  // uncalibrated: no object is the most likely class
+  EXPECT_TRUE(is_detection(p, 0.3));
+  EXPECT_FALSE(is_detection(p, 0.35));
+  EXPECT_EQ(detections({p, prediction(1, 1, {0.9f, 0, 0, 0.1f})}, 0.35).size(), 1u);
+}
+
+TEST(DetectionThreshold, CalibratedAtTheBestF1OnTheGivenSamples) {
+  // Two samples with one agent each. Detected, by threshold: > 0.8 none (F1 0); 0.65–0.8 the first
+  // sample's hit (1 of 1 right, 1 of 2 found: F1 2·1 / (1 + 2) = 0.667); 0.45–0.6 also its miss
+  // (2 / 4 = 0.5); 0.35–0.4 the second's hit too (4 / 5 = 0.8); ≤ 0.3 its miss too (4 / 6).
+  const std::vector<std::vector<AgentPrediction>> predictions = {
+      {prediction(10, 0, {0.8f, 0.1f, 0.05f, 0.05f}), prediction(20, 5, {0.6f, 0.2f, 0.1f, 0.1f})},
+      {prediction(5, 5, {0.1f, 0.4f, 0.1f, 0.4f}), prediction(30, 0, {0.3f, 0.1f, 0.1f, 0.5f})}};
+  const std::vector<std::vector<AgentTarget>> targets = {{target(0, 10, 0)}, {target(1, 5, 5)}};
+  EXPECT_NEAR(calibrated_detection_threshold(predictions, targets), 0.40, 1e-9);  // the higher of 0.35, 0.40
+  // Nothing ever within the gate: every threshold scores 0, and the highest is kept.
+  EXPECT_NEAR(calibrated_detection_threshold(predictions, {{target(0, 40, 0)}, {}}), 0.95, 1e-9);
+  EXPECT_THROW(calibrated_detection_threshold(predictions, {{}}), Error);
+
+  // Per group over world samples; a group the predictions do not hold stays uncalibrated.
+  std::vector<WorldSample> samples(2);
+  std::vector<WorldPrediction> world(2);
+  for (size_t i = 0; i < 2; ++i) samples[i].agents = targets[i], world[i].agents = predictions[i];
+  const DetectionThresholds t = calibrate_detection_thresholds(world, samples);
+  ASSERT_TRUE(t.agent.has_value());
+  EXPECT_NEAR(*t.agent, 0.40, 1e-9);
+  EXPECT_FALSE(t.agent_future.has_value());
+  // The evaluator detects at the calibrated threshold and reports it.
+  WorldEvaluator eval({}, t);
+  for (size_t i = 0; i < 2; ++i) eval.add(world[i], samples[i]);
+  const auto figures = eval.figures();
+  EXPECT_EQ(figures.at("agent_detections"), 3);
+  EXPECT_NEAR(figures.at("agent_f1"), 0.8, 1e-12);
+  EXPECT_NEAR(figures.at("agent_threshold"), 0.40, 1e-9);
+}
+
 TEST(AgentPrediction, ClassAndDetection) {
   AgentPrediction p = prediction(0, 0, {0.2f, 0.3f, 0.1f, 0.4f});
   EXPECT_EQ(predicted_class(p), 1);  // the best real class even when no-object wins

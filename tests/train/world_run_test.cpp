@@ -73,9 +73,11 @@ class WorldRunTest : public ::testing::Test {
   }
   static void TearDownTestSuite() { fs::remove_all(dir_); }
 
-  // The tiny run config with short stages.
+  // The tiny run config with short stages, its vision pretraining on the test's own images.
   static std::string config_json(int steps_1a, int steps_1b) {
     nlohmann::json c = nlohmann::json::parse(world_run_config_text("tiny", where_));
+    c["vision_pretraining"]["world"] = "";
+    c["vision_pretraining"]["train"].update({{"steps", 20}, {"batch_size", 2}, {"warmup_steps", 2}, {"lr", 5e-3}});
     c["stage1a"]["steps"] = steps_1a;
     c["stage1a"]["warmup_steps"] = 2;
     c["stage1b"]["steps"] = steps_1b;
@@ -198,13 +200,11 @@ TEST_F(WorldRunTest, AnswerDecodingWithTheCacheEqualsFullRecomputation) {
 
 TEST_F(WorldRunTest, TinyModelOverfitsAFewScenes) {
   const auto start = std::chrono::steady_clock::now();
-  // Two scenes, one frame each, a high learning rate and every head weighted 1 (the agent head's
-  // λ = 0.1, sgdrive.md §7, would leave it a tenth of the step): every term must fall fast.
+  // Two scenes, one frame each, a high learning rate and every head weighted 1 (tiny's weights;
+  // the released λ = 0.1 for the agents, sgdrive.md §7, would leave them a tenth of the step):
+  // every term must fall fast.
   nlohmann::json c = nlohmann::json::parse(config_json(4, 90));
   c["features"]["num_frames"] = 1;
-  const std::string world_model = (dir_ / "overfit-world-model.json").string();
-  write_file_atomic(world_model, R"({"base": "tiny", "loss_weights": {"agent": 1}})");
-  c["world_model"] = world_model;
   for (const char* stage : {"stage1a", "stage1b"}) {
     c[stage]["batch_size"] = 2;
     c[stage]["lr"] = 5e-3;
@@ -216,10 +216,10 @@ TEST_F(WorldRunTest, TinyModelOverfitsAFewScenes) {
   const std::vector<nlohmann::json> log = read_log(dir_ / "overfit" / "stage1b" / "log.jsonl");
   ASSERT_EQ(log.size(), 90u);
   // Means over the first and the last 5 steps (one batch per step is noisy). The occupancy, goal
-  // and future-agent terms fall 4–90× here; the text (the answer's numbers after 4 QA steps) ~1.8×
-  // and the current agents' set loss ~2.2× only (DETR's slow start: the 16 queries are drawn to the
-  // mean of the scene's agents first). Each term must fall by a third, the world heads but the
-  // current agents by half.
+  // and future-agent terms fall 3.5–30× here; the text (the answer's numbers after 4 QA steps) ~2×
+  // and the current agents' set loss ~2.8× only (their boxes start at the proposals of a tower
+  // pretrained for 20 steps). Each term must fall by a third, the world heads but the current
+  // agents by half.
   auto mean = [&](size_t from, const char* term) {
     double sum = 0;
     for (size_t i = from; i < from + 5; ++i) sum += log[i][term].get<double>();
@@ -239,10 +239,7 @@ TEST_F(WorldRunTest, VisionPretrainingFitsAFewImagesAndResumesExactly) {
   // 30 pretraining steps on 2 images, then 2 + 2 steps of 1a / 1b; a second run is stopped after
   // 15 pretraining steps (as if killed after its checkpoint) and resumed.
   nlohmann::json c = nlohmann::json::parse(config_json(2, 2));
-  // With query selection, so that the pretrained head is the model's own and stages 1a / 1b read it.
-  c["world_model"] = "tiny-selection";
-  c["vision_pretraining"] = {{"enabled", true},
-                             {"train", {{"steps", 30}, {"batch_size", 2}, {"lr", 5e-3}, {"log_interval", 1}}}};
+  c["vision_pretraining"]["train"].update({{"steps", 30}, {"log_interval", 1}});
   const WorldTrainReport full = train_world(options("vision-full", c.dump(), 2));
   ASSERT_TRUE(full.complete);
   EXPECT_EQ(full.vision.steps, 30);

@@ -32,12 +32,13 @@ TEST(WorldModelConfig, PresetsHaveTheSpecSizes) {
   EXPECT_EQ(big.mask.mode, MaskMode::kStructured);
   WorldModelConfig small = load_world_model_config("tiny");
   EXPECT_EQ(small.queries.occ, small.occupancy.tokens());
-  EXPECT_EQ(builtin_world_model_configs(), (std::vector<std::string>{"sgdrive-2b", "tiny-selection", "tiny"}));
-  // The built-in variant: tiny with query selection and the agent loss weighted 1.
-  WorldModelConfig selection = load_world_model_config("tiny-selection");
-  EXPECT_TRUE(selection.agent.query_selection);
-  EXPECT_DOUBLE_EQ(selection.loss_weights.agent, 1);
-  EXPECT_EQ(selection.hidden, small.hidden);
+  EXPECT_EQ(builtin_world_model_configs(), (std::vector<std::string>{"sgdrive-2b", "tiny"}));
+  // tiny selects its agent queries from the pretrained tower's tokens and weighs the agent loss 1;
+  // the 2b preset keeps the released head.
+  EXPECT_TRUE(small.agent.query_selection);
+  EXPECT_DOUBLE_EQ(small.agent.selection_suppression_m, 3);
+  EXPECT_DOUBLE_EQ(small.loss_weights.agent, 1);
+  EXPECT_FALSE(big.agent.query_selection);
 }
 
 TEST(WorldModelConfig, StrictReading) {
