@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <cmath>
 #include <filesystem>
 
 #include "cli/ablations.h"
@@ -146,9 +147,19 @@ void write_report(const std::string& out, const std::string& data_path, const st
     else model[name] = value;
   }
   md += figures_table({{"SGDrive stage 1", model}, {"trivial baseline", baseline}, {"train prior", prior}}) + "\n";
+  const std::string runs = out + "/runs", vision = runs + "/world/vision";
+  if (fs::exists(vision + "/eval-test.json")) {
+    std::map<std::string, double> cells;
+    for (const auto& [name, value] : read_json_file(vision + "/eval-test.json").items())
+      cells[name] = value.is_number() ? value.get<double>() : std::nan("");
+    md += "\nThe vision pretraining's read-out on the test split's current frames (one cell per visual token, "
+          "labelled with the agent whose box covers it):\n\n" +
+          figures_table({{"read-out", cells}}) + "\n";
+  }
   md += "\n## Training curves\n\n";
-  const std::string runs = out + "/runs";
   md += "![ego-mlp](" + plot_run(out, runs + "/ego_mlp/log.jsonl", "ego_mlp", {"loss"}, false) + ")\n";
+  if (fs::exists(vision + "/log.jsonl"))
+    md += "![vision](" + plot_run(out, vision + "/log.jsonl", "vision", {"ce", "l1"}, true) + ")\n";
   md += "![stage 1a](" + plot_run(out, runs + "/world/stage1a/log.jsonl", "stage1a", {"text"}, false) + ")\n";
   md += "![stage 1b](" +
         plot_run(out, runs + "/world/stage1b/log.jsonl", "stage1b",
