@@ -149,9 +149,9 @@ void write_report(const std::string& out, const std::string& data_path, const st
   md += figures_table({{"SGDrive stage 1", model}, {"trivial baseline", baseline}, {"train prior", prior}}) + "\n";
   const std::string runs = out + "/runs", vision = runs + "/world/vision";
   if (fs::exists(vision + "/eval-test.json")) {
+    const nlohmann::json figures = read_json_file(vision + "/eval-test.json");
     std::map<std::string, double> cells;
-    for (const auto& [name, value] : read_json_file(vision + "/eval-test.json").items())
-      cells[name] = value.is_number() ? value.get<double>() : std::nan("");
+    for (const auto& [name, value] : figures.items()) cells[name] = value.is_number() ? value.get<double>() : std::nan("");
     md += "\nThe vision pretraining's read-out on the test split's current frames (one cell per visual token, "
           "labelled with the agent whose box covers it):\n\n" +
           figures_table({{"read-out", cells}}) + "\n";
