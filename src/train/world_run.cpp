@@ -221,6 +221,10 @@ WorldRunConfig parse_world_run_config(const std::string& text, const std::string
   require(grid.nx() == occ.out_x && grid.ny() == occ.out_y && grid.nz() == occ.out_z,
           "{}: features.occupancy is a {}×{}×{} grid, the world model decodes {}×{}×{}", where, grid.nx(), grid.ny(),
           grid.nz(), occ.out_x, occ.out_y, occ.out_z);
+  const world_model::AgentHeadConfig& agent = c.world_config.agent;
+  require(!agent.future_selection || std::abs(agent.future_horizon_s - c.features.future_idx) < 1e-9,
+          "{}: the world model's agent.future_horizon_s {} s is not the features' future frame, {} s ahead", where,
+          agent.future_horizon_s, c.features.future_idx);  // one future_idx is 1 s (features/sample.h)
   return c;
 }
 

@@ -343,17 +343,20 @@ TEST(AgentHead, ReferencedCentresStayWithinTheOffset) {
   EXPECT_THROW(head->forward(tokens, torch::zeros({2, 4, 2})), Error);
 }
 
-TEST(QuerySelection, TheMostAgentLikeTokensAndTheirProposedCentres) {
-  // A head on 3-d tokens whose no-object logit is −token[0] (the others 0) and whose centre is
-  // (token[1], token[2]) · 10 m / 10: objectness rises with token[0].
+// A head on 3-d tokens whose no-object logit is −token[0] (the others 0) and whose centre is
+// (token[1], token[2]) · 10 m / 10: objectness rises with token[0].
+ImageObjectHead hand_set_head() {
   ImageObjectHead head(3);
-  {
-    torch::NoGradGuard no_grad;
-    head->linear->weight.zero_();
-    head->linear->bias.zero_();
-    head->linear->weight[3][0] = -1;
-    head->linear->weight[4][1] = head->linear->weight[5][2] = 0.1;
-  }
+  torch::NoGradGuard no_grad;
+  head->linear->weight.zero_();
+  head->linear->bias.zero_();
+  head->linear->weight[3][0] = -1;
+  head->linear->weight[4][1] = head->linear->weight[5][2] = 0.1;
+  return head;
+}
+
+TEST(QuerySelection, TheMostAgentLikeTokensAndTheirProposedCentres) {
+  ImageObjectHead head = hand_set_head();
   const torch::Tensor newest = torch::tensor({0.1, 1.0, 2.0, 3.0, 4.0, 5.0, -1.0, 6.0, 7.0, 2.0, 8.0, 9.0}).view({1, 4, 3});
   const SelectedTokens s = select_agent_tokens(*head, newest, 2);
   EXPECT_TRUE(torch::equal(s.seeds, newest.index({torch::indexing::Slice(), torch::tensor({1, 3})})));
@@ -363,15 +366,7 @@ TEST(QuerySelection, TheMostAgentLikeTokensAndTheirProposedCentres) {
 }
 
 TEST(QuerySelection, SuppressionSkipsProposalsNearABetterOne) {
-  // The head above: objectness rises with token[0], the proposed centre is (token[1], token[2]).
-  ImageObjectHead head(3);
-  {
-    torch::NoGradGuard no_grad;
-    head->linear->weight.zero_();
-    head->linear->bias.zero_();
-    head->linear->weight[3][0] = -1;
-    head->linear->weight[4][1] = head->linear->weight[5][2] = 0.1;
-  }
+  ImageObjectHead head = hand_set_head();
   // Objectness order t0, t1, t2, t3; t1 proposes a centre 1 m from t0's.
   const torch::Tensor newest =
       torch::tensor({3.0, 10.0, 0.0, 2.0, 10.0, 1.0, 1.0, 20.0, 0.0, 0.0, 30.0, 0.0}).view({1, 4, 3});
@@ -384,6 +379,16 @@ TEST(QuerySelection, SuppressionSkipsProposalsNearABetterOne) {
   EXPECT_EQ(chosen(2, 0.5), (std::vector<float>{10, 10}));  // 1 m apart: both kept
   EXPECT_EQ(chosen(4, 2), (std::vector<float>{10, 20, 30, 10}));  // the passed-over fill what is left
   EXPECT_EQ(chosen(2, 15), (std::vector<float>{10, 30}));  // t1 and t2 within 15 m of t0
+}
+
+TEST(QuerySelection, FutureReferencesMoveByTheEgosDisplacement) {
+  // Two proposals seen from an ego driving at (5, 1) m/s: 1 s later they lie 5 m nearer and 1 m
+  // further right in its frame; 2 s later twice that. The ego vector's last two entries are vx, vy.
+  const torch::Tensor references = torch::tensor({10.0f, 0.0f, 20.0f, 5.0f}).view({1, 2, 2});
+  torch::Tensor ego = torch::zeros({1, 11});
+  ego[0][9] = 5, ego[0][10] = 1;
+  EXPECT_TRUE(torch::allclose(future_references(references, ego, 1), torch::tensor({5.0f, -1.0f, 15.0f, 4.0f}).view({1, 2, 2})));
+  EXPECT_TRUE(torch::allclose(future_references(references, ego, 2), torch::tensor({0.0f, -2.0f, 10.0f, 3.0f}).view({1, 2, 2})));
 }
 
 TEST(AgentHead, AnchoredCentresStartAtTheirCellsAndReachOneCell) {

@@ -158,6 +158,14 @@ TEST(WorldQueryEncoder, AgentSeedsMoveTheAgentRowsOnly) {
   EXPECT_LT(moved.narrow(0, occ + agents, c.queries.goal).max().item<double>(), 1e-5);
   EXPECT_TRUE(torch::allclose(seeded.dream, plain.dream, 1e-5, 1e-5));
   EXPECT_THROW(encoder->forward(visual, ego, h, torch::zeros({1, agents, 32})), Error);
+  // seed_dream (future_selection): the dream bank's agent rows get the same seeds, its occupancy
+  // rows stay.
+  const torch::Tensor seeds = torch::randn({2, agents, 32});
+  const EncodedQueries both = encoder->forward(visual, ego, h, seeds, true);
+  EXPECT_TRUE(torch::allclose(both.world, encoder->forward(visual, ego, h, seeds).world, 1e-6, 1e-6));
+  const torch::Tensor dream_moved = (both.dream - plain.dream).abs().amax({0, 2});
+  EXPECT_LT(dream_moved.narrow(0, 0, occ).max().item<double>(), 1e-5);
+  EXPECT_GT(dream_moved.narrow(0, occ, agents).min().item<double>(), 1e-3);
 }
 
 TEST(QueryEmbeddings, ReplacedAtTheQuerySlotsOnly) {

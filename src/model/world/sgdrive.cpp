@@ -42,6 +42,12 @@ torch::Tensor suppressed_top(const torch::Tensor& objectness, const torch::Tenso
 
 }  // namespace
 
+torch::Tensor future_references(const torch::Tensor& references, const torch::Tensor& ego, double horizon_s) {
+  // §2.3's ego vector ends with the velocity (vx, vy) in the current ego frame.
+  const torch::Tensor velocity = ego.narrow(1, ego.size(1) - 2, 2).to(references.scalar_type());
+  return references - (velocity * horizon_s).unsqueeze(1);
+}
+
 SGDriveImpl::SGDriveImpl(const vlm::VlmConfig& vlm_config, const WorldModelConfig& world_config)
     : config_(world_config) {
   require(vlm_config.llm.hidden == world_config.hidden, "SGDrive: the world model's width {} is not the LLM's {} ({}, {})",
@@ -85,7 +91,8 @@ SGDriveOutput SGDriveImpl::forward(const WorldBatch& batch, vlm::KvCache* cache)
       const torch::Tensor newest = images.reshape({b, -1, images.size(1), images.size(2)}).select(1, -1);
       selected = select_agent_tokens(*image_objects, newest, config_.queries.agent, config_.agent.selection_suppression_m);
     }
-    const EncodedQueries q = encoder->forward(visual, batch.ego, batch.history, selected.seeds);
+    const EncodedQueries q =
+        encoder->forward(visual, batch.ego, batch.history, selected.seeds, config_.agent.future_selection);
     positions = query_positions(batch.layouts);
     embeddings = replace_query_embeddings(embeddings, positions, q.dream.defined() ? torch::cat({q.world, q.dream}, 1) : q.world);
   }
@@ -95,6 +102,8 @@ SGDriveOutput SGDriveImpl::forward(const WorldBatch& batch, vlm::KvCache* cache)
   out.hidden = vlm->prefill(embeddings, mask, {}, cache);
   if (with_queries) out.states = gather_query_states(out.hidden, positions, config_.queries);
   out.states.agent_references = selected.references;
+  if (with_queries && config_.agent.future_selection)
+    out.states.agent_future_references = future_references(selected.references, batch.ego, config_.agent.future_horizon_s);
   return out;
 }
 

@@ -21,7 +21,7 @@ WorldPredictions WorldHeadsImpl::forward(const QueryStates& s) {
   if (agent) p.agent = agent->forward(s[QueryGroup::kAgent], s.agent_references);
   if (goal) p.goal = goal->forward(s[QueryGroup::kGoal]);
   if (occ_future) p.occ_future = occ_future->forward(s[QueryGroup::kOccFuture]);
-  if (agent_future) p.agent_future = agent_future->forward(s[QueryGroup::kAgentFuture]);
+  if (agent_future) p.agent_future = agent_future->forward(s[QueryGroup::kAgentFuture], s.agent_future_references);
   return p;
 }
 

@@ -94,10 +94,13 @@ void read_config(ConfigReader& r, AgentHeadConfig& c) {
   r.get("query_selection", c.query_selection);
   r.get("reference_offset_m", c.reference_offset_m, 1e-3, 1000.0);
   r.get("selection_suppression_m", c.selection_suppression_m, 0.0, 1000.0);
+  r.get("future_selection", c.future_selection);
+  r.get("future_horizon_s", c.future_horizon_s, 0.0, 100.0);
   r.finish();
   require((c.anchor_rings == 0) == (c.anchor_bearings == 0),
           "{}: fields 'anchor_rings' and 'anchor_bearings' must both be 0 (no anchors) or both positive", r.where());
   require(!(c.query_selection && c.anchor_rings > 0), "{}: query_selection and anchors exclude each other", r.where());
+  require(!c.future_selection || c.query_selection, "{}: future_selection needs query_selection", r.where());
   for (const auto* widths : {&c.state_hidden, &c.class_hidden})
     for (int w : *widths) require(w >= 1, "{}: hidden widths must be positive (got {})", r.where(), w);
 }

@@ -107,6 +107,12 @@ struct AgentHeadConfig {
   // > 0: non-maximum suppression of the proposals at this centre distance (sgdrive.h), so the
   // queries start at distinct proposed agents rather than at several cells of the nearest one.
   double selection_suppression_m = 0;
+  // With query selection, the future agent queries too (not in the released code): their bank rows
+  // get the same tokens' features, and their centres lie within reference_offset_m of those
+  // tokens' proposals moved into the future ego frame, by the ego's current velocity times
+  // future_horizon_s (the features' future_idx in seconds; the run config checks they agree).
+  bool future_selection = false;
+  double future_horizon_s = 1;
 };
 
 // §6.2 matching cost and loss.

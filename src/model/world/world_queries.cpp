@@ -68,26 +68,33 @@ torch::Tensor WorldQueryEncoderImpl::encode(const torch::Tensor& bank, VisualCro
   return q + history_feature.unsqueeze(1);
 }
 
+// bank [1, Q, d] with seeds [B, agents, d] added to its rows occ_tokens … occ_tokens + agents.
+static torch::Tensor seeded_bank(const torch::Tensor& bank, int64_t occ_tokens, const torch::Tensor& seeds) {
+  const int64_t agents = seeds.size(1), B = seeds.size(0), Q = bank.size(1);
+  require(seeds.dim() == 3 && occ_tokens + agents <= Q, "world-query encoder: agent seeds must be [B, agent tokens, d]");
+  const torch::Tensor rows = bank.expand({B, Q, bank.size(2)});
+  return torch::cat({rows.narrow(1, 0, occ_tokens), rows.narrow(1, occ_tokens, agents) + seeds,
+                     rows.narrow(1, occ_tokens + agents, Q - occ_tokens - agents)},
+                    1);
+}
+
 EncodedQueries WorldQueryEncoderImpl::forward(const torch::Tensor& visual, const torch::Tensor& ego,
-                                              const torch::Tensor& history, const torch::Tensor& agent_seeds) {
+                                              const torch::Tensor& history, const torch::Tensor& agent_seeds,
+                                              bool seed_dream) {
   require(visual.dim() == 3 && visual.size(2) == world_queries.size(2),
           "world-query encoder: visual tokens must be [B, S, {}]", world_queries.size(2));
   require(ego.dim() == 2 && history.dim() == 2 && ego.size(0) == visual.size(0) && history.size(0) == visual.size(0),
           "world-query encoder: ego and history must be [B, features] with the visual batch size");
   const torch::Tensor e = ego_mlp->forward(ego), h = history_mlp->forward(history);
   EncodedQueries out;
-  torch::Tensor world_bank = world_queries;
-  if (agent_seeds.defined()) {
-    const int64_t agents = agent_seeds.size(1), B = visual.size(0), Q = world_queries.size(1);
-    require(agent_seeds.dim() == 3 && agent_seeds.size(0) == B && occ_tokens_ + agents <= Q,
-            "world-query encoder: agent seeds must be [B, agent tokens, d]");
-    const torch::Tensor bank = world_queries.expand({B, Q, world_queries.size(2)});
-    world_bank = torch::cat({bank.narrow(1, 0, occ_tokens_), bank.narrow(1, occ_tokens_, agents) + agent_seeds,
-                             bank.narrow(1, occ_tokens_ + agents, Q - occ_tokens_ - agents)},
-                            1);
-  }
-  out.world = encode(world_bank, world_stack, visual, e, h);
-  if (dream_stack) out.dream = encode(dream_queries, dream_stack, visual, e, h);
+  require(!agent_seeds.defined() || agent_seeds.size(0) == visual.size(0),
+          "world-query encoder: agent seeds must be [B, agent tokens, d] with the visual batch size");
+  const bool seeded = agent_seeds.defined();
+  out.world = encode(seeded ? seeded_bank(world_queries, occ_tokens_, agent_seeds) : world_queries, world_stack,
+                     visual, e, h);
+  if (dream_stack)
+    out.dream = encode(seeded && seed_dream ? seeded_bank(dream_queries, occ_tokens_, agent_seeds) : dream_queries,
+                       dream_stack, visual, e, h);
   return out;
 }
 

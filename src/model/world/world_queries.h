@@ -41,9 +41,10 @@ class WorldQueryEncoderImpl : public torch::nn::Module {
  public:
   explicit WorldQueryEncoderImpl(const WorldModelConfig& config);
   // visual [B, S, d] (the projector's output), ego [B, ego_dim], history [B, history_dim];
-  // agent_seeds [B, agent tokens, d] (query selection) are added to the agent rows of the bank.
+  // agent_seeds [B, agent tokens, d] (query selection) are added to the agent rows of the world
+  // bank, and with seed_dream to those of the dream bank too.
   EncodedQueries forward(const torch::Tensor& visual, const torch::Tensor& ego, const torch::Tensor& history,
-                         const torch::Tensor& agent_seeds = {});
+                         const torch::Tensor& agent_seeds = {}, bool seed_dream = false);
 
   torch::Tensor world_queries, dream_queries;  // [1, Q, d], N(0, 0.02) (§4.1)
   VisualCrossAttention world_stack{nullptr}, dream_stack{nullptr};
@@ -77,6 +78,7 @@ torch::Tensor replace_query_embeddings(const torch::Tensor& embeddings, const to
 struct QueryStates {
   std::array<torch::Tensor, kQueryGroups> groups;  // each [B, tokens, d]
   torch::Tensor agent_references;                  // [B, agent tokens, 2] with query selection, else undefined
+  torch::Tensor agent_future_references;           // the same in the future ego frame, with future_selection
   const torch::Tensor& operator[](QueryGroup g) const { return groups[static_cast<int>(g)]; }
 };
 // hidden [B, N, d], positions [B, Q] (query_positions) → per group [B, tokens, d].
