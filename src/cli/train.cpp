@@ -68,7 +68,9 @@ void add_train_world(CLI::App& train) {
       "world", "SGDrive stage 1: 1a driving-QA adaptation (text loss), then 1b world-knowledge SFT (text + occupancy, "
                "agent and goal heads over the world queries)");
   cmd->add_option("--data", options->data, "Data set file")->required();
-  cmd->add_option("--out", options->out, "Run folder: config.json, vision/ (when on), stage1a/, stage1b/ (log.jsonl, checkpoints)")
+  cmd->add_option("--out", options->out,
+                  "Run folder: config.json, vision/ and vision_world.sqlite (when on), stage1a/, stage1b/ (log.jsonl, "
+                  "checkpoints), detection_thresholds.json, eval-<split>.json")
       ->required();
   cmd->add_option("--config", options->config,
                   "Run config: a preset (tiny, tiny-bench, sgdrive-2b) or a JSON file {vlm, world_model, tokenizer, tiling, "
@@ -76,7 +78,7 @@ void add_train_world(CLI::App& train) {
       ->capture_default_str();
   cmd->add_option("--vision-data", options->vision_data,
                   "Data set whose --split images the vision pretraining trains on, when the config turns it on "
-                  "(default: --data)");
+                  "(default: the config's vision_pretraining.world preset, generated into --out; without one, --data)");
   cmd->add_option("--split", options->split, "Split to train on")->capture_default_str();
   cmd->add_option("--eval-split", options->eval_split, "Split for the world-head evaluation after training")
       ->capture_default_str();
