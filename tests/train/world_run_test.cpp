@@ -278,5 +278,32 @@ TEST_F(WorldRunTest, VisionPretrainingFitsAFewImagesAndResumesExactly) {
   EXPECT_THROW(parse_world_run_config(c.dump(), "two-tiles.json"), Error);
 }
 
+TEST_F(WorldRunTest, VisionPretrainingGeneratesItsWorldIntoTheRunOnce) {
+  // vision_pretraining.world names a world preset (here a file: one 8 s log, another seed): without
+  // --vision-data the run generates it into RUN/vision_world.sqlite and pretrains on its train scenes.
+  const std::string preset = (dir_ / "vision-world-preset.json").string();
+  write_file_atomic(preset, R"({"name": "vision-world", "seed": 9, "splits": {"train": {"towns": 1, "logs_per_town": 1}},
+    "simulation": {"duration_s": 8}, "sensors": {"cameras": [{"name": "cam_f0", "width": 64, "height": 36}]}})");
+  nlohmann::json c = nlohmann::json::parse(config_json(1, 1));
+  c["vision_pretraining"]["world"] = preset;
+  c["vision_pretraining"]["train"]["steps"] = 2;
+  const WorldTrainReport r = train_world(options("vision-world", c.dump(), 0));
+  ASSERT_TRUE(r.complete);
+  const fs::path world = dir_ / "vision-world" / "vision_world.sqlite";
+  ASSERT_TRUE(fs::exists(world));
+  const size_t scenes = Dataset(world.string()).scene_tokens("train").size();
+  EXPECT_EQ(r.vision.examples, int64_t(scenes));
+  EXPECT_NE(scenes, Dataset(data_).scene_tokens("train").size());  // not the training data's
+  // A resumed run that pretrains again finds the world there and does not rewrite it.
+  const auto written = fs::last_write_time(world);
+  fs::remove_all(dir_ / "vision-world" / "vision");
+  fs::remove_all(dir_ / "vision-world" / "stage1a");
+  fs::remove_all(dir_ / "vision-world" / "stage1b");
+  WorldTrainOptions again = options("vision-world", c.dump(), 0);
+  again.resume = true;
+  EXPECT_TRUE(train_world(again).complete);
+  EXPECT_EQ(fs::last_write_time(world), written);
+}
+
 }  // namespace
 }  // namespace sgdrive
