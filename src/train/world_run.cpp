@@ -28,6 +28,16 @@ namespace {
 namespace fs = std::filesystem;
 using world_model::SGDrive;
 
+// At most `most` of `items`, evenly spaced over them (all when there are no more): a split's first
+// scenes are consecutive windows of one log, nearly the same inputs with different targets.
+template <typename T>
+std::vector<T> evenly_spaced(const std::vector<T>& items, size_t most) {
+  if (items.size() <= most) return items;
+  std::vector<T> spread;
+  for (size_t i = 0; i < most; ++i) spread.push_back(items[i * items.size() / most]);
+  return spread;
+}
+
 // §3: SGDrive adds its six query tokens to the InternVL3 tokenizer (the tiny one has them).
 Tokenizer sgdrive_tokenizer(const std::string& name_or_path) {
   Tokenizer tokenizer = Tokenizer::load(name_or_path);
@@ -243,13 +253,7 @@ std::vector<T> per_scene(const Dataset& data, const std::string& split, int thre
                          const std::string& label, const Build& build) {
   std::vector<std::string> tokens = data.scene_tokens(split);
   require(!tokens.empty(), "{}: split '{}' has no scenes", data.path(), split);
-  if (max_samples > 0 && int64_t(tokens.size()) > max_samples) {
-    // Evenly spaced over the split: its first scenes are consecutive windows of one log, nearly
-    // the same inputs with different targets.
-    std::vector<std::string> spread;
-    for (int64_t i = 0; i < max_samples; ++i) spread.push_back(tokens[size_t(i * int64_t(tokens.size()) / max_samples)]);
-    tokens = std::move(spread);
-  }
+  if (max_samples > 0) tokens = evenly_spaced(tokens, size_t(max_samples));
   std::vector<T> out(tokens.size());
   Progress progress(label + " " + split, tokens.size(), "scenes");
   parallel_for(tokens.size(), resolve_threads(threads), [&](size_t i) {
@@ -329,9 +333,7 @@ DetectionThresholds read_thresholds(const std::string& path) {
 // samples spread evenly over the split (features/world_eval.h).
 DetectionThresholds calibrate_on_train(SGDrive& model, const std::vector<WorldSample>& samples,
                                        const world_model::BatchFormat& format, int batch_size) {
-  const size_t n = std::min<size_t>(samples.size(), 256);
-  std::vector<WorldSample> subset;
-  for (size_t i = 0; i < n; ++i) subset.push_back(samples[i * samples.size() / n]);
+  const std::vector<WorldSample> subset = evenly_spaced(samples, 256);
   return calibrate_detection_thresholds(predict_world(*model, subset, format, batch_size), subset);
 }
 

@@ -101,7 +101,8 @@ struct AgentHeadConfig {
   // vision pretraining's head (image_object_head.h, kept in the model) scores the newest frame's
   // visual tokens; the agent queries at t start from the top-`agent_tokens` tokens' features
   // (added to their learned bank rows) and predict their centre as that token's proposed centre
-  // plus at most reference_offset_m per axis. The future agents keep the released head.
+  // plus at most reference_offset_m per axis. The future agents keep the released head unless
+  // future_selection.
   bool query_selection = false;
   double reference_offset_m = 8;
   // > 0: non-maximum suppression of the proposals at this centre distance (sgdrive.h), so the
