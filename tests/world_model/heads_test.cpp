@@ -381,14 +381,29 @@ TEST(QuerySelection, SuppressionSkipsProposalsNearABetterOne) {
   EXPECT_EQ(chosen(2, 15), (std::vector<float>{10, 30}));  // t1 and t2 within 15 m of t0
 }
 
-TEST(QuerySelection, FutureReferencesMoveByTheEgosDisplacement) {
-  // Two proposals seen from an ego driving at (5, 1) m/s: 1 s later they lie 5 m nearer and 1 m
-  // further right in its frame; 2 s later twice that. The ego vector's last two entries are vx, vy.
-  const torch::Tensor references = torch::tensor({10.0f, 0.0f, 20.0f, 5.0f}).view({1, 2, 2});
+TEST(QuerySelection, FutureQueriesStartFromTheCurrentPredictionsMovedByTheEgo) {
+  // An ego driving at (5, 1) m/s moves 5 m forward and 1 m left in 1 s, twice that in 2 s. The
+  // ego vector's last two entries are vx, vy.
   torch::Tensor ego = torch::zeros({1, 11});
   ego[0][9] = 5, ego[0][10] = 1;
-  EXPECT_TRUE(torch::allclose(future_references(references, ego, 1), torch::tensor({5.0f, -1.0f, 15.0f, 4.0f}).view({1, 2, 2})));
-  EXPECT_TRUE(torch::allclose(future_references(references, ego, 2), torch::tensor({0.0f, -2.0f, 10.0f, 3.0f}).view({1, 2, 2})));
+  EXPECT_TRUE(torch::allclose(ego_displacement(ego, 2), torch::tensor({10.0f, 2.0f}).view({1, 2})));
+  // With the future head's box output zeroed (tanh 0: no offset), each future query predicts the
+  // centre of the current query of the same index, 5 m nearer and 1 m further right.
+  WorldModelConfig c = tiny();
+  c.agent.future_selection = true;
+  torch::manual_seed(3);
+  WorldHeads heads(c);
+  auto& last = *heads->agent_future->state_mlp->children().back()->as<torch::nn::Linear>();
+  torch::NoGradGuard no_grad;
+  last.weight.zero_(), last.bias.zero_();
+  const int64_t Q = c.queries.world_tokens() + c.queries.dream_tokens();
+  QueryStates states = gather_query_states(torch::randn({1, Q, c.hidden}), torch::arange(Q).view({1, Q}), c.queries);
+  states.agent_references = torch::rand({1, c.queries.agent, 2}) * 20;
+  states.ego_displacement = ego_displacement(ego, 1);
+  const WorldPredictions p = heads->forward(states);
+  const torch::Tensor now = p.agent.boxes.narrow(2, 0, 2), later = p.agent_future.boxes.narrow(2, 0, 2);
+  EXPECT_TRUE(torch::allclose(later, now - torch::tensor({5.0f, 1.0f}), 1e-5, 1e-5));
+  EXPECT_FALSE(torch::allclose(now, states.agent_references, 1e-3, 1e-3));  // the head's own centres, not the proposals
 }
 
 TEST(AgentHead, AnchoredCentresStartAtTheirCellsAndReachOneCell) {

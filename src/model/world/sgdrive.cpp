@@ -42,10 +42,9 @@ torch::Tensor suppressed_top(const torch::Tensor& objectness, const torch::Tenso
 
 }  // namespace
 
-torch::Tensor future_references(const torch::Tensor& references, const torch::Tensor& ego, double horizon_s) {
+torch::Tensor ego_displacement(const torch::Tensor& ego, double horizon_s) {
   // §2.3's ego vector ends with the velocity (vx, vy) in the current ego frame.
-  const torch::Tensor velocity = ego.narrow(1, ego.size(1) - 2, 2).to(references.scalar_type());
-  return references - (velocity * horizon_s).unsqueeze(1);
+  return ego.narrow(1, ego.size(1) - 2, 2) * horizon_s;
 }
 
 SGDriveImpl::SGDriveImpl(const vlm::VlmConfig& vlm_config, const WorldModelConfig& world_config)
@@ -103,7 +102,7 @@ SGDriveOutput SGDriveImpl::forward(const WorldBatch& batch, vlm::KvCache* cache)
   if (with_queries) out.states = gather_query_states(out.hidden, positions, config_.queries);
   out.states.agent_references = selected.references;
   if (with_queries && config_.agent.future_selection)
-    out.states.agent_future_references = future_references(selected.references, batch.ego, config_.agent.future_horizon_s);
+    out.states.ego_displacement = ego_displacement(batch.ego, config_.agent.future_horizon_s);
   return out;
 }
 

@@ -32,10 +32,10 @@ struct SelectedTokens {
 };
 SelectedTokens select_agent_tokens(ImageObjectHeadImpl& head, const torch::Tensor& newest, int64_t count,
                                    double suppression_m = 0);
-// The future agents' references (AgentHeadConfig::future_selection): references [B, n, 2] moved
-// into the ego frame horizon_s later, the ego driving on at its current velocity (ego [B, 11],
-// §2.3; its yaw change is left to the head's offset).
-torch::Tensor future_references(const torch::Tensor& references, const torch::Tensor& ego, double horizon_s);
+// The ego's displacement over horizon_s [B, 2], driving on at its current velocity (ego [B, 11],
+// §2.3), in the current ego frame: what moves the future agents' references
+// (AgentHeadConfig::future_selection, WorldHeadsImpl::forward).
+torch::Tensor ego_displacement(const torch::Tensor& ego, double horizon_s);
 
 class SGDriveImpl : public torch::nn::Module {
  public:

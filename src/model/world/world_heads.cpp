@@ -21,7 +21,14 @@ WorldPredictions WorldHeadsImpl::forward(const QueryStates& s) {
   if (agent) p.agent = agent->forward(s[QueryGroup::kAgent], s.agent_references);
   if (goal) p.goal = goal->forward(s[QueryGroup::kGoal]);
   if (occ_future) p.occ_future = occ_future->forward(s[QueryGroup::kOccFuture]);
-  if (agent_future) p.agent_future = agent_future->forward(s[QueryGroup::kAgentFuture], s.agent_future_references);
+  if (agent_future) {
+    // future_selection: future query i starts where current query i's agent lies in the future
+    // ego frame if it stands still; its head learns the agent's own motion as the offset.
+    torch::Tensor references;
+    if (s.ego_displacement.defined())
+      references = p.agent.boxes.narrow(2, 0, 2).detach() - s.ego_displacement.unsqueeze(1).to(p.agent.boxes.scalar_type());
+    p.agent_future = agent_future->forward(s[QueryGroup::kAgentFuture], references);
+  }
   return p;
 }
 

@@ -78,7 +78,7 @@ torch::Tensor replace_query_embeddings(const torch::Tensor& embeddings, const to
 struct QueryStates {
   std::array<torch::Tensor, kQueryGroups> groups;  // each [B, tokens, d]
   torch::Tensor agent_references;                  // [B, agent tokens, 2] with query selection, else undefined
-  torch::Tensor agent_future_references;           // the same in the future ego frame, with future_selection
+  torch::Tensor ego_displacement;                  // [B, 2] with future_selection (ego_displacement, sgdrive.h)
   const torch::Tensor& operator[](QueryGroup g) const { return groups[static_cast<int>(g)]; }
 };
 // hidden [B, N, d], positions [B, Q] (query_positions) → per group [B, tokens, d].
