@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 
@@ -139,14 +140,25 @@ void write_report(const std::string& out, const std::string& data_path, const st
   if (!ablations.empty()) md += ablation_tables(out, ablations);
   md += "\n## Stage-1 world heads on the test split\n\nModel vs the trivial baseline (all-free occupancy, no "
         "detections, the train split's mean goal) and the train prior (each voxel occupied where at least half "
-        "of the train grids are, no detections, the mean goal).\n\n";
-  std::map<std::string, double> model, baseline, prior;
+        "of the train grids are, no detections, the mean goal). For the agents at t+n, two references that know "
+        "no motion of the agents: the model's current detections as the ego would see them after driving on at "
+        "its current velocity, and the true current agents seen from the ego's true pose at t+n.\n\n";
+  std::map<std::string, double> model, baseline, prior, held, held_truth;
+  // evaluate_world's prefixes, "held_truth_" before "held_".
+  const std::pair<std::string, std::map<std::string, double>*> references[] = {
+      {"baseline_", &baseline}, {"prior_", &prior}, {"held_truth_", &held_truth}, {"held_", &held}};
   for (const auto& [name, value] : world.evaluation) {
-    if (name.rfind("baseline_", 0) == 0) baseline[name.substr(9)] = value;
-    else if (name.rfind("prior_", 0) == 0) prior[name.substr(6)] = value;
-    else model[name] = value;
+    const auto* r = std::find_if(std::begin(references), std::end(references),
+                                 [&](const auto& r) { return name.rfind(r.first, 0) == 0; });
+    if (r == std::end(references)) model[name] = value;
+    else (*r->second)[name.substr(r->first.size())] = value;
   }
-  md += figures_table({{"SGDrive stage 1", model}, {"trivial baseline", baseline}, {"train prior", prior}}) + "\n";
+  md += figures_table({{"SGDrive stage 1", model},
+                       {"trivial baseline", baseline},
+                       {"train prior", prior},
+                       {"current detections held still", held},
+                       {"true agents held still", held_truth}}) +
+        "\n";
   const std::string runs = out + "/runs", vision = runs + "/world/vision";
   if (fs::exists(vision + "/eval-test.json")) {
     const nlohmann::json figures = read_json_file(vision + "/eval-test.json");

@@ -131,6 +131,24 @@ std::vector<AgentTarget> detections(const std::vector<AgentPrediction>& predicti
   return out;
 }
 
+std::vector<AgentPrediction> held_still(std::vector<AgentPrediction> agents, const SE2& ego_motion) {
+  for (AgentPrediction& p : agents) {
+    const Vec2 centre = ego_motion.to_local(Vec2{p.box[0], p.box[1]});
+    p.box[0] = float(centre.x), p.box[1] = float(centre.y);
+    p.box[6] = float(wrap_angle(p.box[6] - ego_motion.heading));
+  }
+  return agents;
+}
+
+std::vector<AgentPrediction> certain_predictions(const std::vector<AgentTarget>& targets) {
+  std::vector<AgentPrediction> out(targets.size());
+  for (size_t i = 0; i < targets.size(); ++i) {
+    out[i].box = targets[i].box;
+    out[i].probability[size_t(targets[i].label)] = 1;
+  }
+  return out;
+}
+
 AgentScore::AgentScore(WorldEvalConfig config, std::optional<double> detection_threshold)
     : config_(std::move(config)), detection_threshold_(detection_threshold) {}
 
@@ -279,7 +297,7 @@ double calibrated_detection_threshold(const std::vector<std::vector<AgentPredict
           predictions.size(), targets.size());
   double best = 0.95, best_f1 = -1;
   for (int step = 19; step >= 1; --step) {  // 0.95 down to 0.05: a tie keeps the higher threshold
-    const double threshold = 0.05 * step;
+    const double threshold = step / 20.0;  // not 0.05 · step: 0.3, not 0.30000000000000004, in the JSON
     AgentScore score(config, threshold);
     for (size_t i = 0; i < predictions.size(); ++i) score.add(predictions[i], targets[i]);
     if (score.f1() > best_f1) best = threshold, best_f1 = score.f1();
@@ -317,9 +335,12 @@ void add_occupancy_figures(std::map<std::string, double>& out, const std::string
   out[group + "_recall"] = s.recall();
 }
 
-void add_agent_figures(std::map<std::string, double>& out, const std::string& group, const AgentScore& s,
-                       const WorldEvalConfig& config) {
-  if (s.samples() == 0) return;
+}  // namespace
+
+std::map<std::string, double> agent_figures(const std::string& group, const AgentScore& s,
+                                            const WorldEvalConfig& config) {
+  std::map<std::string, double> out;
+  if (s.samples() == 0) return out;
   out[group + "_targets"] = double(s.targets());
   out[group + "_detections"] = double(s.detected());
   if (s.detection_threshold()) out[group + "_threshold"] = *s.detection_threshold();
@@ -334,9 +355,8 @@ void add_agent_figures(std::map<std::string, double>& out, const std::string& gr
     for (double threshold : config.ap_thresholds_m) sum += s.average_precision(label, threshold);
     out[group + "_ap_" + to_string(agent_class_of_label(label))] = sum / double(config.ap_thresholds_m.size());
   }
+  return out;
 }
-
-}  // namespace
 
 WorldEvaluator::WorldEvaluator(WorldEvalConfig config, DetectionThresholds thresholds)
     : agents_(config, thresholds.agent), agents_future_(config, thresholds.agent_future), config_(config) {}
@@ -357,8 +377,8 @@ std::map<std::string, double> WorldEvaluator::figures() const {
   std::map<std::string, double> out{{"samples", double(samples_)}};
   add_occupancy_figures(out, "occ", occupancy_);
   add_occupancy_figures(out, "occ_future", occupancy_future_);
-  add_agent_figures(out, "agent", agents_, config_);
-  add_agent_figures(out, "agent_future", agents_future_, config_);
+  out.merge(agent_figures("agent", agents_, config_));
+  out.merge(agent_figures("agent_future", agents_future_, config_));
   if (goal_.samples > 0) {
     out["goal_l1_m"] = goal_.l1_m();
     out["goal_l2_m"] = goal_.l2_m();

@@ -68,6 +68,13 @@ bool is_detection(const AgentPrediction& p, std::optional<double> threshold = st
 std::vector<AgentTarget> detections(const std::vector<AgentPrediction>& predictions,
                                     std::optional<double> threshold = std::nullopt);
 
+// The t+n references of the future-agent head (held_still): `agents` (one frame's) as the ego
+// would see them after `ego_motion`, its pose then in the current ego frame, if they stood still:
+// centres and yaws moved into that frame, classes and confidences kept.
+std::vector<AgentPrediction> held_still(std::vector<AgentPrediction> agents, const SE2& ego_motion);
+// Ground-truth boxes as predictions certain of their class.
+std::vector<AgentPrediction> certain_predictions(const std::vector<AgentTarget>& targets);
+
 // Detection figures over a data set. At the operating point (detections = is_detection), each
 // sample's detections and GT boxes are matched one-to-one, class-agnostically, by Hungarian
 // assignment on centre distance among pairs within gate_m (the most pairs, then the least total
@@ -125,6 +132,11 @@ struct WorldPrediction {
   std::vector<AgentPrediction> agents, agents_future;
   Vec2 goal;
 };
+
+// One agent group's figures under "<group>_<figure>", as WorldEvaluator::figures names them
+// (nothing when no sample was scored).
+std::map<std::string, double> agent_figures(const std::string& group, const AgentScore& score,
+                                            const WorldEvalConfig& config = {});
 
 // The trivial baselines of issue 5 as a prediction: all-free occupancy of the target's shape, no
 // detections, and `goal` (mean_goal of the train split).

@@ -1,6 +1,9 @@
 #include "train/world_evaluation.h"
 
 #include <algorithm>
+#include <cmath>
+
+#include "common/error.h"
 
 namespace sgdrive {
 namespace {
@@ -22,6 +25,16 @@ std::vector<AgentPrediction> agents_of(const torch::Tensor& logits, const torch:
     std::copy_n(p[int64_t(q)].data_ptr<float>(), kAgentClasses, out[q].probability.begin());
   }
   return out;
+}
+
+// The GT ego pose `horizon_s` ahead, one of the trajectory's poses.
+SE2 future_pose(const Trajectory& future, double horizon_s) {
+  const double steps = horizon_s / future.interval_s;
+  const long k = std::lround(steps);
+  require(std::abs(steps - double(k)) < 1e-6 && k >= 1 && k <= long(future.poses.size()),
+          "world evaluation: no GT pose {} s ahead in a trajectory of {} poses at {} s", horizon_s,
+          future.poses.size(), future.interval_s);
+  return future.poses[size_t(k - 1)];
 }
 
 }  // namespace
@@ -62,17 +75,27 @@ std::vector<WorldPrediction> predict_world(world_model::SGDriveImpl& model, cons
 
 std::map<std::string, double> evaluate_world(world_model::SGDriveImpl& model, const std::vector<WorldSample>& samples,
                                              const world_model::BatchFormat& format, const WorldPrediction& prior,
-                                             int batch_size, const DetectionThresholds& thresholds) {
+                                             int batch_size, const DetectionThresholds& thresholds,
+                                             double horizon_s) {
   const std::vector<WorldPrediction> predictions = predict_world(model, samples, format, batch_size);
   WorldEvaluator evaluator({}, thresholds), baseline, prior_evaluator;
+  AgentScore held({}, thresholds.agent), held_truth;
   for (size_t i = 0; i < samples.size(); ++i) {
     evaluator.add(predictions[i], samples[i]);
     baseline.add(trivial_prediction(samples[i], prior.goal), samples[i]);
     prior_evaluator.add(prior, samples[i]);
+    if (predictions[i].agents.empty() || predictions[i].agents_future.empty()) continue;
+    const WorldSample& s = samples[i];
+    // §2.3: the ego vector ends with the velocity (vx, vy).
+    const SE2 driven_on(s.ego[kWorldEgoDim - 2] * horizon_s, s.ego[kWorldEgoDim - 1] * horizon_s, 0);
+    held.add(held_still(predictions[i].agents, driven_on), s.agents_future);
+    held_truth.add(held_still(certain_predictions(s.agents), future_pose(s.future, horizon_s)), s.agents_future);
   }
   std::map<std::string, double> figures = evaluator.figures();
   for (const auto& [name, value] : baseline.figures()) figures["baseline_" + name] = value;
   for (const auto& [name, value] : prior_evaluator.figures()) figures["prior_" + name] = value;
+  for (const auto& [name, value] : agent_figures("agent_future", held)) figures["held_" + name] = value;
+  for (const auto& [name, value] : agent_figures("agent_future", held_truth)) figures["held_truth_" + name] = value;
   return figures;
 }
 

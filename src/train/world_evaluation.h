@@ -25,9 +25,14 @@ std::vector<WorldPrediction> predict_world(world_model::SGDriveImpl& model, cons
 
 // The model's figures under their WorldEvaluator names (its detections at `thresholds`), the
 // trivial baseline's (all-free, no detections, the mean goal: prior.goal) as "baseline_<name>" and
-// the train prior's (prior_prediction) as "prior_<name>".
+// the train prior's (prior_prediction) as "prior_<name>". With both agent groups, two t+n
+// references (held_still) `horizon_s` ahead (the features' future_idx): the model's current agents
+// as the ego would see them after driving on at its current velocity ("held_agent_future_<figure>",
+// at the current agents' threshold), and the true current agents seen from the ego's true pose
+// then ("held_truth_agent_future_<figure>"): what knowing every agent now, but not its motion, can score.
 std::map<std::string, double> evaluate_world(world_model::SGDriveImpl& model, const std::vector<WorldSample>& samples,
                                              const world_model::BatchFormat& format, const WorldPrediction& prior,
-                                             int batch_size, const DetectionThresholds& thresholds = {});
+                                             int batch_size, const DetectionThresholds& thresholds = {},
+                                             double horizon_s = 1);
 
 }  // namespace sgdrive

@@ -426,7 +426,8 @@ WorldTrainReport train_world(const WorldTrainOptions& options) {
     report.evaluation =
         evaluate_world(*model, load_world_samples(dataset, options.eval_split, config.features, options.threads,
                                                   options.max_samples),
-                       format, prior_prediction(samples, mean_goal(goals)), config.stage1b.batch_size, thresholds);
+                       format, prior_prediction(samples, mean_goal(goals)), config.stage1b.batch_size, thresholds,
+                       config.features.future_idx);
     write_file_atomic((fs::path(options.out) / ("eval-" + options.eval_split + ".json")).string(),
                       nlohmann::json(report.evaluation).dump(2) + "\n");
   }

@@ -21,11 +21,15 @@ for switch in "mask_mode=causal" "init_mode=gaussian" "condition_groups=goal" "c
               "fusion_mode=concat (16 blocks)" "fusion_mode=progressive (16 blocks)" "fusion_mode=dedicated (16 blocks)"; do
   [ "$(grep -cF "| $switch |" "$report")" -eq 2 ] || { echo "ablation $switch: not in both tables"; cat "$report"; exit 1; }
 done
-# The stage-1 figures beside both baselines: a header with the three columns, a numeric occupancy IoU
-# for the model and the train prior, and the goal error.
-grep -qF "| figure | SGDrive stage 1 | trivial baseline | train prior |" "$report" || { echo "no stage-1 table"; cat "$report"; exit 1; }
-grep -qE '^\| occ_iou \| [0-9.]+ \| 0\.000 \| [0-9.]+ \|$' "$report" || { echo "no occ_iou row"; cat "$report"; exit 1; }
-grep -qE '^\| goal_l1_m \| [0-9.]+ \| [0-9.]+ \| [0-9.]+ \|$' "$report" || { echo "no goal_l1_m row"; cat "$report"; exit 1; }
+# The stage-1 figures beside both baselines and the two held-still references of the future agents:
+# a header with the five columns, a numeric occupancy IoU for the model and the train prior, the goal
+# error, and the future agents' mAP in every column (the references hold only agent figures).
+grep -qF "| figure | SGDrive stage 1 | trivial baseline | train prior | current detections held still | true agents held still |" "$report" ||
+  { echo "no stage-1 table"; cat "$report"; exit 1; }
+grep -qE '^\| occ_iou \| [0-9.]+ \| 0\.000 \| [0-9.]+ \| — \| — \|$' "$report" || { echo "no occ_iou row"; cat "$report"; exit 1; }
+grep -qE '^\| goal_l1_m \| [0-9.]+ \| [0-9.]+ \| [0-9.]+ \| — \| — \|$' "$report" || { echo "no goal_l1_m row"; cat "$report"; exit 1; }
+grep -qE '^\| agent_future_map \| [0-9.]+ \| 0\.000 \| 0\.000 \| [0-9.]+ \| [0-9.]+ \|$' "$report" ||
+  { echo "no agent_future_map row"; cat "$report"; exit 1; }
 # Every linked figure exists and is a PNG.
 grep -o '([^()]*\.png)' "$report" | tr -d '()' | while read -r f; do
   [ "$(head -c 4 "$tmp/demo/$f" | od -An -tx1 | tr -d ' \n')" = "89504e47" ] || { echo "bad figure $f"; exit 1; }

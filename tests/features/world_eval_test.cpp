@@ -75,6 +75,33 @@ TEST(AgentPrediction, DetectionAtAThreshold) {
   EXPECT_EQ(detections({p, prediction(1, 1, {0.9f, 0, 0, 0.1f})}, 0.35).size(), 1u);
 }
 
+TEST(AgentPrediction, HeldStillIsSeenFromTheEgosLaterPose) {
+  // The ego ends 5 m ahead, 1 m left, turned 90° left: a still agent 10 m ahead and 2 m left is
+  // then 1 m ahead of it and 5 m to its right, its yaw 0.1 − π/2; class and confidence are kept.
+  AgentPrediction p = prediction(10, 2, {0.1f, 0.6f, 0.1f, 0.2f});
+  p.box[6] = 0.1f;
+  const std::vector<AgentPrediction> held = held_still({p}, SE2(5, 1, M_PI / 2));
+  ASSERT_EQ(held.size(), 1u);
+  EXPECT_NEAR(held[0].box[0], 1, 1e-5);
+  EXPECT_NEAR(held[0].box[1], -5, 1e-5);
+  EXPECT_NEAR(held[0].box[6], 0.1 - M_PI / 2, 1e-5);
+  EXPECT_EQ(held[0].probability, p.probability);
+  // Ground truth as predictions: its box, and its class certain.
+  AgentTarget t{2, {3, 4, 0, 1, 1, 1, 0}, "track"};
+  const std::vector<AgentPrediction> certain = certain_predictions({t});
+  ASSERT_EQ(certain.size(), 1u);
+  EXPECT_EQ(certain[0].box, t.box);
+  EXPECT_EQ(certain[0].probability, (std::array<float, kAgentClasses>{0, 0, 1, 0}));
+  // A perfect detector held still where nothing moved scores every figure at its best.
+  AgentScore score;
+  score.add(held_still(certain, SE2()), {t});
+  const std::map<std::string, double> figures = agent_figures("g", score);
+  EXPECT_EQ(figures.at("g_recall"), 1);
+  EXPECT_EQ(figures.at("g_map"), 1);
+  EXPECT_EQ(figures.at("g_ap_bicycle"), 1);
+  EXPECT_TRUE(agent_figures("g", AgentScore()).empty());
+}
+
 TEST(DetectionThreshold, CalibratedAtTheBestF1OnTheGivenSamples) {
   // Two samples with one agent each. Detected, by threshold: > 0.8 none (F1 0); 0.65–0.8 the first
   // sample's hit (1 of 1 right, 1 of 2 found: F1 2·1 / (1 + 2) = 0.667); 0.45–0.6 also its miss

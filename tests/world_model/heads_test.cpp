@@ -387,15 +387,18 @@ TEST(QuerySelection, FutureQueriesStartFromTheCurrentPredictionsMovedByTheEgo) {
   torch::Tensor ego = torch::zeros({1, 11});
   ego[0][9] = 5, ego[0][10] = 1;
   EXPECT_TRUE(torch::allclose(ego_displacement(ego, 2), torch::tensor({10.0f, 2.0f}).view({1, 2})));
-  // With the future head's box output zeroed (tanh 0: no offset), each future query predicts the
-  // centre of the current query of the same index, 5 m nearer and 1 m further right.
+  // With the future head's outputs zeroed (tanh 0: no offset; no logit change), each future
+  // query predicts the current query of the same index: its class logits, its centre 5 m nearer
+  // and 1 m further right.
   WorldModelConfig c = tiny();
   c.agent.future_selection = true;
   torch::manual_seed(3);
   WorldHeads heads(c);
-  auto& last = *heads->agent_future->state_mlp->children().back()->as<torch::nn::Linear>();
   torch::NoGradGuard no_grad;
-  last.weight.zero_(), last.bias.zero_();
+  for (torch::nn::Sequential mlp : {heads->agent_future->state_mlp, heads->agent_future->class_mlp}) {
+    auto& last = *mlp->children().back()->as<torch::nn::Linear>();
+    last.weight.zero_(), last.bias.zero_();
+  }
   const int64_t Q = c.queries.world_tokens() + c.queries.dream_tokens();
   QueryStates states = gather_query_states(torch::randn({1, Q, c.hidden}), torch::arange(Q).view({1, Q}), c.queries);
   states.agent_references = torch::rand({1, c.queries.agent, 2}) * 20;
@@ -403,6 +406,7 @@ TEST(QuerySelection, FutureQueriesStartFromTheCurrentPredictionsMovedByTheEgo) {
   const WorldPredictions p = heads->forward(states);
   const torch::Tensor now = p.agent.boxes.narrow(2, 0, 2), later = p.agent_future.boxes.narrow(2, 0, 2);
   EXPECT_TRUE(torch::allclose(later, now - torch::tensor({5.0f, 1.0f}), 1e-5, 1e-5));
+  EXPECT_TRUE(torch::allclose(p.agent_future.logits, p.agent.logits));
   EXPECT_FALSE(torch::allclose(now, states.agent_references, 1e-3, 1e-3));  // the head's own centres, not the proposals
 }
 
@@ -437,14 +441,16 @@ TEST(AgentHead, AnchoredCentresStartAtTheirCellsAndReachOneCell) {
 TEST(AgentHead, AnchorGridMustCoverTheAgentTokens) {
   auto load = [](const char* agent) {
     PresetJson preset = load_preset_json("world_model", "tiny", "test");
+    // Anchors instead of tiny's query selection (and so without its tracking future queries).
+    preset.json["agent"].update({{"query_selection", false}, {"future_selection", false}});
     preset.json["agent"].update(nlohmann::json::parse(agent));
     WorldModelConfig c;
     ConfigReader r(preset.json, "test");
     read_config(r, c);
   };
-  EXPECT_NO_THROW(load(R"({"anchor_rings": 4, "anchor_bearings": 4, "query_selection": false})"));  // tiny: 16 agent tokens
-  EXPECT_THROW(load(R"({"anchor_rings": 4, "anchor_bearings": 3, "query_selection": false})"), Error);
-  EXPECT_THROW(load(R"({"anchor_rings": 4, "query_selection": false})"), Error);
+  EXPECT_NO_THROW(load(R"({"anchor_rings": 4, "anchor_bearings": 4})"));  // tiny: 16 agent tokens
+  EXPECT_THROW(load(R"({"anchor_rings": 4, "anchor_bearings": 3})"), Error);
+  EXPECT_THROW(load(R"({"anchor_rings": 4})"), Error);
   EXPECT_THROW(load(R"({"anchor_rings": 4, "anchor_bearings": 4, "query_selection": true})"), Error);
 }
 

@@ -21,13 +21,16 @@ WorldPredictions WorldHeadsImpl::forward(const QueryStates& s) {
   if (agent) p.agent = agent->forward(s[QueryGroup::kAgent], s.agent_references);
   if (goal) p.goal = goal->forward(s[QueryGroup::kGoal]);
   if (occ_future) p.occ_future = occ_future->forward(s[QueryGroup::kOccFuture]);
-  if (agent_future) {
-    // future_selection: future query i starts where current query i's agent lies in the future
-    // ego frame if it stands still; its head learns the agent's own motion as the offset.
-    torch::Tensor references;
-    if (s.ego_displacement.defined())
-      references = p.agent.boxes.narrow(2, 0, 2).detach() - s.ego_displacement.unsqueeze(1).to(p.agent.boxes.scalar_type());
-    p.agent_future = agent_future->forward(s[QueryGroup::kAgentFuture], references);
+  if (agent_future && s.ego_displacement.defined()) {
+    // future_selection: future query i tracks current query i. It starts where that agent lies in
+    // the future ego frame if it stands still, with its class logits; the head learns the changes
+    // (the agent's own motion, an agent leaving or entering the view).
+    const torch::Tensor moved =
+        p.agent.boxes.narrow(2, 0, 2).detach() - s.ego_displacement.unsqueeze(1).to(p.agent.boxes.scalar_type());
+    p.agent_future = agent_future->forward(s[QueryGroup::kAgentFuture], moved);
+    p.agent_future.logits = p.agent_future.logits + p.agent.logits.detach();
+  } else if (agent_future) {
+    p.agent_future = agent_future->forward(s[QueryGroup::kAgentFuture]);
   }
   return p;
 }

@@ -109,10 +109,11 @@ struct AgentHeadConfig {
   // queries start at distinct proposed agents rather than at several cells of the nearest one.
   double selection_suppression_m = 0;
   // With query selection, the future agent queries too (not in the released code): their bank rows
-  // get the same tokens' features, and future query i's centre lies within reference_offset_m of
-  // current query i's predicted centre moved into the future ego frame, by the ego's current
-  // velocity times future_horizon_s (the features' future_idx in seconds; the run config checks
-  // they agree).
+  // get the same tokens' features, and future query i tracks current query i: its centre lies
+  // within reference_offset_m of current query i's predicted centre moved into the future ego
+  // frame, by the ego's current velocity times future_horizon_s (the features' future_idx in
+  // seconds; the run config checks they agree), and its class logits are current query i's plus
+  // its own head's.
   bool future_selection = false;
   double future_horizon_s = 1;
 };
