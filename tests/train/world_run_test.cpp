@@ -215,12 +215,11 @@ TEST_F(WorldRunTest, TinyModelOverfitsAFewScenes) {
             << " s, 1a " << r.stage1a.seconds / 4 << " s/step, 1b " << r.stage1b.seconds / 90 << " s/step\n";
   const std::vector<nlohmann::json> log = read_log(dir_ / "overfit" / "stage1b" / "log.jsonl");
   ASSERT_EQ(log.size(), 90u);
-  // Means over the first and the last 5 steps (one batch per step is noisy). The occupancy and
-  // goal terms fall 3.5–11× here; the text (the answer's numbers after 4 QA steps) ~2.7×, the
-  // current agents' set loss ~2.6× (their boxes start at the proposals of a tower pretrained for
-  // 20 steps) and the future agents' ~1.6× only (tracking: their boxes and classes start from the
-  // current agents' predictions, which are learning too). Each term must fall by a third, the
-  // occupancy and goal terms by half.
+  // Means over the first and the last 5 steps (one batch per step is noisy). The occupancy, goal
+  // and future-agent terms fall 3.5–30× here; the text (the answer's numbers after 4 QA steps) ~2×
+  // and the current agents' set loss ~2.8× only (their boxes start at the proposals of a tower
+  // pretrained for 20 steps). Each term must fall by a third, the world heads but the current
+  // agents by half.
   auto mean = [&](size_t from, const char* term) {
     double sum = 0;
     for (size_t i = from; i < from + 5; ++i) sum += log[i][term].get<double>();
@@ -229,8 +228,7 @@ TEST_F(WorldRunTest, TinyModelOverfitsAFewScenes) {
   for (const char* term : {"text", "occ", "occ_future", "agent", "agent_future", "goal"}) {
     const double first = mean(0, term), last = mean(log.size() - 5, term);
     std::cout << "[ overfit  ] " << term << " " << first << " -> " << last << "\n";
-    const std::string t = term;
-    const bool slow = t == "agent" || t == "agent_future" || t == "text";
+    const bool slow = std::string(term) == "agent" || std::string(term) == "text";
     EXPECT_LT(last, first / (slow ? 1.5 : 2)) << term;
   }
   EXPECT_TRUE(r.evaluation.count("occ_iou"));

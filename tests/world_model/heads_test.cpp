@@ -441,7 +441,7 @@ TEST(AgentHead, AnchoredCentresStartAtTheirCellsAndReachOneCell) {
 TEST(AgentHead, AnchorGridMustCoverTheAgentTokens) {
   auto load = [](const char* agent) {
     PresetJson preset = load_preset_json("world_model", "tiny", "test");
-    // Anchors instead of tiny's query selection (and so without its tracking future queries).
+    // Anchors instead of tiny's query selection (and so without the future queries that track it).
     preset.json["agent"].update({{"query_selection", false}, {"future_selection", false}});
     preset.json["agent"].update(nlohmann::json::parse(agent));
     WorldModelConfig c;

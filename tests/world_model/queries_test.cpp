@@ -33,10 +33,10 @@ TEST(WorldModelConfig, PresetsHaveTheSpecSizes) {
   WorldModelConfig small = load_world_model_config("tiny");
   EXPECT_EQ(small.queries.occ, small.occupancy.tokens());
   EXPECT_EQ(builtin_world_model_configs(), (std::vector<std::string>{"sgdrive-2b", "tiny"}));
-  // tiny selects its agent queries from the pretrained tower's tokens, its future agent queries
-  // track them, and it weighs the agent loss 1; the 2b preset keeps the released head.
+  // tiny selects its agent queries from the pretrained tower's tokens and weighs the agent loss 1;
+  // the 2b preset keeps the released head. Neither tracks its future agent queries.
   EXPECT_TRUE(small.agent.query_selection);
-  EXPECT_TRUE(small.agent.future_selection);
+  EXPECT_FALSE(small.agent.future_selection);
   EXPECT_DOUBLE_EQ(small.agent.selection_suppression_m, 3);
   EXPECT_DOUBLE_EQ(small.loss_weights.agent, 1);
   EXPECT_FALSE(big.agent.query_selection);
