@@ -85,6 +85,10 @@ torch::optim::AdamW make_optimizer(const TrainConfig& c, const std::vector<torch
 
 TrainSummary train_model(const TrainConfig& config, torch::nn::Module& model, int64_t num_samples,
                          const BatchLoss& loss, const TrainRun& run, const Evaluation& evaluate) {
+  // A stage starts without gradients, as a resumed one does: one left by an earlier stage in this
+  // process would make AdamW decay (and keep moments for) a parameter this stage never trains,
+  // e.g. stage 1a's read-out head after the vision pretraining, and a resume would then not be exact.
+  for (torch::Tensor& p : model.parameters()) p.mutable_grad() = torch::Tensor();
   const std::vector<torch::Tensor> params = apply_freezing(model, config.frozen);
   torch::optim::AdamW optimizer = make_optimizer(config, params);
   TrainSummary summary;

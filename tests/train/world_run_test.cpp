@@ -238,6 +238,26 @@ TEST_F(WorldRunTest, TinyModelOverfitsAFewScenes) {
   EXPECT_EQ(r.evaluation.at("held_truth_agent_future_targets"), r.evaluation.at("agent_future_targets"));
 }
 
+TEST_F(WorldRunTest, AResumeAfterAFinishedStageIsExact) {
+  // Stopped inside 1a, right after a finished vision pretraining, and resumed: the weights of both
+  // stages after 1b equal those of a run that went straight through. (A stage that inherits the
+  // previous stage's gradients decays its read-out head where the resumed run does not.)
+  nlohmann::json c = nlohmann::json::parse(config_json(4, 2));
+  c["vision_pretraining"]["train"].update({{"steps", 2}, {"warmup_steps", 1}});
+  ASSERT_TRUE(train_world(options("boundary-full", c.dump(), 2)).complete);
+  WorldTrainOptions split = options("boundary-split", c.dump(), 2);
+  split.stop_after = 2;
+  EXPECT_FALSE(train_world(split).complete);
+  EXPECT_TRUE(fs::exists(dir_ / "boundary-split" / "stage1a"));
+  split.stop_after = 0;
+  split.resume = true;
+  ASSERT_TRUE(train_world(split).complete);
+  const WorldRun a = load_world_run((dir_ / "boundary-full").string()), b = load_world_run((dir_ / "boundary-split").string());
+  const auto pa = a.model->named_parameters(), pb = b.model->named_parameters();
+  ASSERT_EQ(pa.size(), pb.size());
+  for (const auto& item : pa) EXPECT_TRUE(torch::equal(item.value(), pb[item.key()])) << item.key();
+}
+
 TEST_F(WorldRunTest, VisionPretrainingFitsAFewImagesAndResumesExactly) {
   // 30 pretraining steps on 2 images, then 2 + 2 steps of 1a / 1b; a second run is stopped after
   // 15 pretraining steps (as if killed after its checkpoint) and resumed.
