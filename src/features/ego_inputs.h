@@ -13,6 +13,7 @@ namespace sgdrive {
 // §2.3: command one-hot (left, straight, right, unknown) | acceleration (ax, ay) | current pose
 // (x, y, ψ) in the current ego frame (the identity) | velocity (vx, vy). Unnormalised.
 constexpr int kWorldEgoDim = 11;
+constexpr int kWorldEgoVelocity = kWorldEgoDim - 2;  // where (vx, vy) starts
 std::array<float, kWorldEgoDim> world_ego_vector(const Scene& scene);
 
 // §2.3: command one-hot (4) | velocity (2) | acceleration (2). Unnormalised.

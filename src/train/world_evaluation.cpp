@@ -86,8 +86,7 @@ std::map<std::string, double> evaluate_world(world_model::SGDriveImpl& model, co
     prior_evaluator.add(prior, samples[i]);
     if (predictions[i].agents.empty() || predictions[i].agents_future.empty()) continue;
     const WorldSample& s = samples[i];
-    // §2.3: the ego vector ends with the velocity (vx, vy).
-    const SE2 driven_on(s.ego[kWorldEgoDim - 2] * horizon_s, s.ego[kWorldEgoDim - 1] * horizon_s, 0);
+    const SE2 driven_on(s.ego[kWorldEgoVelocity] * horizon_s, s.ego[kWorldEgoVelocity + 1] * horizon_s, 0);
     held.add(held_still(predictions[i].agents, driven_on), s.agents_future);
     held_truth.add(held_still(certain_predictions(s.agents), future_pose(s.future, horizon_s)), s.agents_future);
   }

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "common/error.h"
+#include "features/ego_inputs.h"
 
 namespace sgdrive::world_model {
 namespace {
@@ -43,8 +44,7 @@ torch::Tensor suppressed_top(const torch::Tensor& objectness, const torch::Tenso
 }  // namespace
 
 torch::Tensor ego_displacement(const torch::Tensor& ego, double horizon_s) {
-  // §2.3's ego vector ends with the velocity (vx, vy) in the current ego frame.
-  return ego.narrow(1, ego.size(1) - 2, 2) * horizon_s;
+  return ego.narrow(1, kWorldEgoVelocity, 2) * horizon_s;  // §2.3: the velocity in the current ego frame
 }
 
 SGDriveImpl::SGDriveImpl(const vlm::VlmConfig& vlm_config, const WorldModelConfig& world_config)
