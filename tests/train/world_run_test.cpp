@@ -200,11 +200,17 @@ TEST_F(WorldRunTest, AnswerDecodingWithTheCacheEqualsFullRecomputation) {
 
 TEST_F(WorldRunTest, TinyModelOverfitsAFewScenes) {
   const auto start = std::chrono::steady_clock::now();
-  // Two scenes, one frame each, a high learning rate and every head weighted 1 (tiny's weights;
-  // the released λ = 0.1 for the agents, sgdrive.md §7, would leave them a tenth of the step):
-  // every term must fall fast.
+  // Two scenes, one frame each, a high learning rate and every head weighted 1 (the released
+  // λ = 0.1 for the agents, sgdrive.md §7, would leave them a tenth of the step): every term must
+  // fall fast. The future agents untracked: a tracked future query reaches only within 8 m of its
+  // current query's prediction, and this world's future agents are partly new ones elsewhere (its
+  // future L1 stays at ~13 after falling from 22).
   nlohmann::json c = nlohmann::json::parse(config_json(4, 90));
   c["features"]["num_frames"] = 1;
+  const std::string world_model = (dir_ / "overfit-world-model.json").string();
+  write_file_atomic(world_model,
+                    R"({"base": "tiny", "agent": {"future_selection": false}, "loss_weights": {"agent_future": 1}})");
+  c["world_model"] = world_model;
   for (const char* stage : {"stage1a", "stage1b"}) {
     c[stage]["batch_size"] = 2;
     c[stage]["lr"] = 5e-3;

@@ -522,6 +522,8 @@ TEST(HeadSizes, SgDrive2bMatchesTheSpecEstimates) {
 
 TEST(WorldHeads, TinyForwardLossAndBackward) {
   WorldModelConfig c = tiny();
+  c.loss_weights.agent = 0.5;
+  c.loss_weights.agent_future = 0.25;
   torch::manual_seed(2);
   WorldHeads heads(c);
   const int64_t B = 2, Q = c.queries.world_tokens() + c.queries.dream_tokens();
@@ -538,7 +540,7 @@ TEST(WorldHeads, TinyForwardLossAndBackward) {
   auto gen = generator(4);
   WorldLoss loss = heads->loss(p, t, gen);
   const double expected = loss.occ.total.item<double>() + loss.occ_future.total.item<double>() +
-                          c.loss_weights.agent * (loss.agent.total.item<double>() + loss.agent_future.total.item<double>()) +
+                          0.5 * loss.agent.total.item<double>() + 0.25 * loss.agent_future.total.item<double>() +
                           loss.goal.item<double>();
   EXPECT_NEAR(loss.total.item<double>(), expected, 1e-4);
   EXPECT_EQ(loss.occ_future.bce.item<double>(), 0.0);

@@ -29,16 +29,19 @@ TEST(WorldModelConfig, PresetsHaveTheSpecSizes) {
   EXPECT_EQ(big.encoder.heads, 8);
   EXPECT_EQ(big.occupancy.tokens(), 625);
   EXPECT_DOUBLE_EQ(big.loss_weights.agent, 0.1);
+  EXPECT_DOUBLE_EQ(big.loss_weights.agent_future, 0.1);
   EXPECT_EQ(big.mask.mode, MaskMode::kStructured);
   WorldModelConfig small = load_world_model_config("tiny");
   EXPECT_EQ(small.queries.occ, small.occupancy.tokens());
   EXPECT_EQ(builtin_world_model_configs(), (std::vector<std::string>{"sgdrive-2b", "tiny"}));
-  // tiny selects its agent queries from the pretrained tower's tokens and weighs the agent loss 1;
-  // the 2b preset keeps the released head. Neither tracks its future agent queries.
+  // tiny selects its agent queries from the pretrained tower's tokens, weighs the current agent
+  // loss 1, tracks its future agent queries and keeps §7's 0.1 for their loss; the 2b preset keeps
+  // the released heads.
   EXPECT_TRUE(small.agent.query_selection);
-  EXPECT_FALSE(small.agent.future_selection);
+  EXPECT_TRUE(small.agent.future_selection);
   EXPECT_DOUBLE_EQ(small.agent.selection_suppression_m, 3);
   EXPECT_DOUBLE_EQ(small.loss_weights.agent, 1);
+  EXPECT_DOUBLE_EQ(small.loss_weights.agent_future, 0.1);
   EXPECT_FALSE(big.agent.query_selection);
   EXPECT_FALSE(big.agent.future_selection);
 }
@@ -46,6 +49,11 @@ TEST(WorldModelConfig, PresetsHaveTheSpecSizes) {
 TEST(WorldModelConfig, StrictReading) {
   EXPECT_EQ(parse(R"({"mask": {"mode": "causal"}, "occupancy": {"token_grid": 25}})").mask.mode, MaskMode::kCausal);
   EXPECT_EQ(parse(R"({"fusion_mode": "progressive"})").fusion_mode, FusionMode::kProgressive);
+  // §7's one λ for both agent terms, unless the future one is set apart.
+  EXPECT_DOUBLE_EQ(parse(R"({"loss_weights": {"agent": 2}})").loss_weights.agent_future, 2);
+  const LossWeights apart = parse(R"({"loss_weights": {"agent": 2, "agent_future": 0.5}})").loss_weights;
+  EXPECT_DOUBLE_EQ(apart.agent, 2);
+  EXPECT_DOUBLE_EQ(apart.agent_future, 0.5);
   auto message = [](const std::string& json) {
     try {
       parse(json);

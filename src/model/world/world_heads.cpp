@@ -53,7 +53,7 @@ WorldLoss WorldHeadsImpl::loss(const WorldPredictions& p, const WorldTargets& t,
   }
   if (agent_future) {
     loss.agent_future = agent_loss(p.agent_future, t.agent_future, config_.agent_loss);
-    terms.push_back(w.agent * loss.agent_future.total);
+    terms.push_back(w.agent_future * loss.agent_future.total);
   }
   if (goal) {
     loss.goal = goal_loss(p.goal, t.goal);

@@ -124,6 +124,8 @@ void read_config(ConfigReader& r, LossWeights& c) {
   r.get("text", c.text, 0.0, 1e6);
   r.get("occ", c.occ, 0.0, 1e6);
   r.get("agent", c.agent, 0.0, 1e6);
+  c.agent_future = c.agent;
+  r.get("agent_future", c.agent_future, 0.0, 1e6);
   r.get("goal", c.goal, 0.0, 1e6);
   r.finish();
 }

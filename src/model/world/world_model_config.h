@@ -139,9 +139,11 @@ struct GoalHeadConfig {
   double output_scale_m = 1;
 };
 
-// §7: L = L_text + occ·(L_occ(t) + L_occ(t+n)) + agent·(L_agent(t) + L_agent(t+n)) + goal·L_goal.
+// §7: L = L_text + occ·(L_occ(t) + L_occ(t+n)) + agent·L_agent(t) + agent_future·L_agent(t+n) + goal·L_goal.
 struct LossWeights {
   double text = 1, occ = 1, agent = 0.1, goal = 1;
+  // §7 weighs both agent terms 0.1; a config that sets only `agent` sets both.
+  double agent_future = 0.1;
 };
 
 // §4.2: the released code draws every Linear of the encoder and the heads from N(0, 0.01).
