@@ -113,7 +113,8 @@ struct AgentHeadConfig {
   // within reference_offset_m of current query i's predicted centre moved into the future ego
   // frame, by the ego's current velocity times future_horizon_s (the features' future_idx in
   // seconds; the run config checks they agree), and its class logits are current query i's plus
-  // its own head's.
+  // its own head's. So an agent that enters the view far from every current query's prediction is
+  // out of the future queries' reach.
   bool future_selection = false;
   double future_horizon_s = 1;
 };
