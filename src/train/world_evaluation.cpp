@@ -37,6 +37,12 @@ SE2 future_pose(const Trajectory& future, double horizon_s) {
   return future.poses[size_t(k - 1)];
 }
 
+// `figures` into `out`, each name with `prefix` before it.
+void add_prefixed(std::map<std::string, double>& out, const std::string& prefix,
+                  const std::map<std::string, double>& figures) {
+  for (const auto& [name, value] : figures) out[prefix + name] = value;
+}
+
 }  // namespace
 
 std::vector<WorldPrediction> world_predictions(world_model::SGDriveImpl& model, const world_model::WorldBatch& batch,
@@ -91,10 +97,10 @@ std::map<std::string, double> evaluate_world(world_model::SGDriveImpl& model, co
     held_truth.add(held_still(certain_predictions(s.agents), future_pose(s.future, horizon_s)), s.agents_future);
   }
   std::map<std::string, double> figures = evaluator.figures();
-  for (const auto& [name, value] : baseline.figures()) figures["baseline_" + name] = value;
-  for (const auto& [name, value] : prior_evaluator.figures()) figures["prior_" + name] = value;
-  for (const auto& [name, value] : agent_figures("agent_future", held)) figures["held_" + name] = value;
-  for (const auto& [name, value] : agent_figures("agent_future", held_truth)) figures["held_truth_" + name] = value;
+  add_prefixed(figures, "baseline_", baseline.figures());
+  add_prefixed(figures, "prior_", prior_evaluator.figures());
+  add_prefixed(figures, "held_", agent_figures("agent_future", held));
+  add_prefixed(figures, "held_truth_", agent_figures("agent_future", held_truth));
   return figures;
 }
 
