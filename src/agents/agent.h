@@ -31,7 +31,11 @@ struct AgentInput {
 };
 
 // The non-privileged view of a scene: history frames only, the future never reaches the agent.
+// Poses, velocities and accelerations are rounded to float32, as NAVSIM's AgentInput holds them
+// (navsim.md §12).
 inline AgentInput agent_input(const Scene& scene) {
+  auto f32 = [](double v) { return double(float(v)); };
+  auto f32_vec = [&](Vec2 v) { return Vec2(f32(v.x), f32(v.y)); };
   require(int(scene.frames.size()) > Scene::kCurrentFrame, "scene {}: {} frames, no current frame",
           scene.metadata.token, scene.frames.size());
   AgentInput input;
@@ -39,7 +43,9 @@ inline AgentInput agent_input(const Scene& scene) {
   const SE2& now = scene.current().ego.pose;
   for (int i = 0; i < Scene::kNumHistoryFrames; ++i) {
     const Frame& f = scene.frames[i];
-    input.ego[i] = {now.to_local(f.ego.pose), f.ego.velocity, f.ego.acceleration, one_hot(f.command)};
+    const SE2 pose = now.to_local(f.ego.pose);
+    input.ego[i] = {SE2(f32(pose.x), f32(pose.y), f32(pose.heading)), f32_vec(f.ego.velocity),
+                    f32_vec(f.ego.acceleration), one_hot(f.command)};
     input.sensors.push_back(f.sensors);
   }
   return input;

@@ -8,9 +8,11 @@
 #include <cmath>
 #include <filesystem>
 #include <optional>
+#include <set>
 #include <nlohmann/json.hpp>
 
 #include "agents/simple_agents.h"
+#include "agents/trajectory_file_agent.h"
 #include "cli/commands.h"
 #include "common/atomic_file.h"
 #include "common/error.h"
@@ -166,6 +168,28 @@ std::string metric_out_path(const std::string& out, const std::string& metric) {
 
 namespace {
 
+std::unique_ptr<Agent> evaluated_agent(const EvaluateRequest& request) {
+  if (request.agent != "trajectories") {
+    require(request.trajectories.empty(), "--trajectories '{}': only with --agent trajectories", request.trajectories);
+    return make_agent(request.agent, request.checkpoint);
+  }
+  require(!request.trajectories.empty(), "--agent trajectories needs --trajectories FILE (.json or .csv)");
+  require(request.checkpoint.empty(), "--checkpoint: agent 'trajectories' has no checkpoint");
+  return std::make_unique<TrajectoryFileAgent>(request.trajectories);
+}
+
+// Supplied trajectories for scenes outside the split are not an error (a file may cover several
+// splits), but a user who mistyped the split should hear of it.
+void report_unused_trajectories(const Agent& agent, const std::vector<std::string>& tokens, const std::string& split) {
+  const auto* supplied = dynamic_cast<const TrajectoryFileAgent*>(&agent);
+  if (!supplied) return;
+  const std::set<std::string> in_split(tokens.begin(), tokens.end());
+  size_t unused = 0;
+  for (const auto& [token, entry] : supplied->entries()) unused += !in_split.count(token);
+  if (unused > 0) spdlog::warn("{} of {} supplied trajectories are for scenes outside split '{}'", unused,
+                               supplied->entries().size(), split);
+}
+
 // The CSV and the summary (printed and as JSON) of one metric's rows.
 void write_results(const EvaluateRequest& request, const std::string& metric, std::vector<SceneRow>& rows,
                    double seconds) {
@@ -240,10 +264,11 @@ void run_evaluate(const EvaluateRequest& request) {
     epdms.push_back(metric == "epdms");
   }
   require(std::filesystem::path(request.out).extension() == ".csv", "--out '{}': must end in .csv", request.out);
-  const std::unique_ptr<Agent> agent = make_agent(request.agent, request.checkpoint);
+  const std::unique_ptr<Agent> agent = evaluated_agent(request);
   const Dataset data(request.data);
   const std::vector<std::string> tokens = data.scene_tokens(request.split);
   require(!tokens.empty(), "{}: split '{}' has no scenes", request.data, request.split);
+  report_unused_trajectories(*agent, tokens, request.split);
 
   std::vector<std::vector<SceneRow>> rows(request.metrics.size(), std::vector<SceneRow>(tokens.size()));
   Progress progress("evaluate " + request.agent, tokens.size(), "scenes");
@@ -263,7 +288,15 @@ void add_evaluate(CLI::App& app) {
                                                  "columns and a summary JSON beside it");
   cmd->add_option("--data", request->data, "Data set file")->required();
   cmd->add_option("--split", request->split, "Split to evaluate")->capture_default_str();
-  cmd->add_option("--agent", request->agent, "human | pdm_closed | constant_velocity | ego_mlp | sgdrive | sgdrive_text (the stage-1 model's text trajectory)")->required();
+  cmd->add_option("--agent", request->agent,
+                  "human | pdm_closed | constant_velocity | ego_mlp | sgdrive | sgdrive_text (the stage-1 model's "
+                  "text trajectory) | trajectories (a file you supply, --trajectories)")
+      ->required();
+  cmd->add_option("--trajectories", request->trajectories,
+                  "With --agent trajectories: 8 poses (x, y, heading; rear axle, current ego frame, 0.5 s apart) "
+                  "per scene token, as JSON {\"token\": [[x, y, heading], ...]}, CSV token,pose,x,y,heading (pose "
+                  "0-7) or CSV token,x_0,y_0,heading_0,...,heading_7. A scene missing from the file, or with "
+                  "non-finite poses or not 8 of them, is scored valid=False with the reason logged");
   cmd->add_option("--checkpoint", request->checkpoint, "Run folder of a learned agent (ego_mlp: its run; sgdrive: the planner run; sgdrive_text: the stage-1 run)");
   cmd->add_option("--metric", request->metrics,
                   "pdms (NAVSIM v1.1) | epdms (NAVSIM v2) | pdms,epdms (the agent plans once, both are scored)")

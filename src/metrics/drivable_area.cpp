@@ -48,8 +48,4 @@ bool RouteLaneIds::contains(MapId id, bool is_connector) const {
   return std::find(lanes.begin(), lanes.end(), LaneGraphNode{id, is_connector}) != lanes.end();
 }
 
-RouteLaneIds route_lane_ids(const Map& map, const std::vector<MapId>& roadblock_ids) {
-  return {route_lanes(map, route_blocks(map, roadblock_ids))};
-}
-
 }  // namespace sgdrive

@@ -51,6 +51,5 @@ struct RouteLaneIds {
   std::vector<LaneGraphNode> lanes;  // route order
   bool contains(MapId id, bool is_connector) const;
 };
-RouteLaneIds route_lane_ids(const Map& map, const std::vector<MapId>& roadblock_ids);
 
 }  // namespace sgdrive

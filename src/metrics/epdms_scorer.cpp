@@ -31,9 +31,9 @@ Evaluated evaluate(std::vector<EgoState> states, const MetricCache& cache, const
   e.sub.driving_direction = driving_direction_compliance(geometry, NavsimVersion::v2);
   e.sub.traffic_light = traffic_light_compliance(geometry, cache);
   e.sub.time_to_collision = time_to_collision_within_bound(states, geometry, cache);
-  e.sub.lane_keeping = lane_keeping(geometry, cache.centerline);
+  e.sub.lane_keeping = lane_keeping(geometry, cache.centerline.line());
   e.sub.history_comfort = history_comfort_checks(past, states).score;
-  e.raw_progress = raw_progress(states, cache.centerline);
+  e.raw_progress = raw_progress(states, cache.centerline.line());
   e.simulated = std::move(states);
   return e;
 }
@@ -46,11 +46,6 @@ EpdmsProposal finish(Evaluated e, double best_masked) {
   p.sub.ego_progress = ego_progress_score_v2(e.raw_progress, best_masked);
   p.simulated = std::move(e.simulated);
   return p;
-}
-
-void update_scores(EpdmsProposal& p) {
-  p.pdm_score = epdms_pdm_score(p.sub);
-  p.score = epdms_score(p.sub);
 }
 
 // §6 human filter: a sub-score the human fails completely (exactly 0) is not held against the
@@ -95,7 +90,8 @@ EpdmsResult score_proposals_epdms(const MetricCache& cache, const std::vector<Tr
     Evaluated& reference = evaluated.back();
     reference_masked = masked(reference);
     result.reference = finish(std::move(reference), reference_masked);
-    update_scores(result.reference);
+    result.reference.pdm_score = epdms_pdm_score(result.reference.sub);
+    result.reference.score = epdms_score(result.reference.sub);
   }
   // The human is scored alone (§6): no PDM-Closed in its batch, EP normalised by its own progress.
   if (result.human_filter_applied) {
@@ -105,8 +101,9 @@ EpdmsResult score_proposals_epdms(const MetricCache& cache, const std::vector<Tr
   for (size_t i = 0; i < agent_trajectories.size(); ++i) {
     const double best = std::max(masked(evaluated[i]), reference_masked);
     EpdmsProposal p = finish(std::move(evaluated[i]), best);
+    p.pdm_score = epdms_pdm_score(p.sub);  // NAVSIM's column keeps the value before the filter (§12)
     if (result.human_filter_applied) apply_human_filter(result.human, p.sub);
-    update_scores(p);
+    p.score = epdms_score(p.sub);
     result.proposals.push_back(std::move(p));
   }
   return result;

@@ -15,7 +15,9 @@ namespace sgdrive {
 
 struct EpdmsProposal {
   EpdmsSubScores sub;                // after the human filter; EC NaN until set_extended_comfort
-  double pdm_score = 0;              // the scorer's column: EC excluded (/14)
+  // The scorer's `pdm_score` column: EC excluded (/14), and computed before the human filter, as
+  // NAVSIM writes it (navsim.md §12); `score` uses the filtered sub-scores.
+  double pdm_score = 0;
   double score = 0;                  // epdms_score(sub)
   std::vector<EgoState> simulated;   // the 41 simulated states EC compares across frames
 };

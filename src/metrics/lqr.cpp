@@ -105,8 +105,20 @@ Vector integrate_profile(const Vector& z) {
   return profile;
 }
 
-// Speed fit (§3.4): d_k ≈ dt·v_k·(cos h_k, sin h_k), rows interleaved x, y; jerk penalty
-// 1e-4·‖a_{j+1} − a_j‖² over the accelerations (unknowns 1..39).
+// NAVSIM's jerk penalty λ·RᵀR (§3.4). R = [0 | D] with D from `_make_banded_difference_matrix(38)`,
+// which writes +1 above the diagonal and then −1 over the first 38 columns, erasing every +1 but
+// the last row's: D[i][i] = −1 (i < 38), D[37][38] = +1. On the unknowns z = (v0, a_0 … a_38) that
+// is λ on the diagonal of z_1 … z_39 and −λ between z_38 and z_39 — a penalty on the accelerations
+// themselves, with one true difference at the end. NAVSIM scores with it, so the tracker does too.
+Matrix jerk_penalty() {
+  Matrix penalty{};
+  for (int j = 1; j < kN; ++j) penalty[j][j] = kJerkPenalty;
+  penalty[kN - 2][kN - 1] = penalty[kN - 1][kN - 2] = -kJerkPenalty;
+  return penalty;
+}
+
+// Speed fit (§3.4): d_k ≈ dt·v_k·(cos h_k, sin h_k), rows interleaved x, y, with NAVSIM's "jerk"
+// penalty λ‖R z‖².
 Vector fit_velocity(const std::vector<EgoState>& p) {
   std::vector<double> y(2 * kN);
   for (int k = 0; k < kN; ++k) {
@@ -119,15 +131,7 @@ Vector fit_velocity(const std::vector<EgoState>& p) {
     rows.scale.push_back(r % 2 == 0 ? std::cos(p[k].heading) : std::sin(p[k].heading));
     rows.last.push_back(k);
   }
-  // RᵀR of the first-difference matrix acting on unknowns 1..39.
-  Matrix penalty{};
-  for (int j = 1; j + 1 < kN; ++j) {
-    penalty[j][j] += kJerkPenalty;
-    penalty[j + 1][j + 1] += kJerkPenalty;
-    penalty[j][j + 1] -= kJerkPenalty;
-    penalty[j + 1][j] -= kJerkPenalty;
-  }
-  return integrate_profile(regularised_least_squares(rows, y, penalty));
+  return integrate_profile(regularised_least_squares(rows, y, jerk_penalty()));
 }
 
 // Curvature fit (§3.4): Δh_k ≈ dt·v_k·κ_k; penalties 1e-10 on κ0, 1e-2 on each curvature rate.

@@ -2,11 +2,17 @@
 
 #include "common/error.h"
 #include "scene/ego_vehicle.h"
+#include "scene/route.h"
 
 namespace sgdrive {
 
 namespace {
 constexpr double kDrivableAreaRadius = 100;  // navsim.md §8: the ±100 m square
+}
+
+EgoStatus navsim_ego_status(const EgoStatus& logged) {
+  auto f32 = [](Vec2 v) { return Vec2(double(float(v.x)), double(float(v.y))); };
+  return {logged.pose, f32(logged.velocity), f32(logged.acceleration)};
 }
 
 EgoState logged_ego_state(const EgoStatus& ego, int64_t time_us) {
@@ -25,18 +31,21 @@ MetricCache build_metric_cache(const Scene& scene, NavsimVersion version) {
           scene.metadata.token, scene.frames.size());
   const Frame& current = scene.current();
   const Map& map = *scene.map;
+  PdmRoute route = pdm_route(map, current.roadblock_ids, current.ego.pose);
   MetricCache cache{current.token,
                     scene.metadata.log_name,
                     version,
-                    current.ego,
+                    navsim_ego_status(current.ego),
                     current.timestamp_us,
                     build_observation(scene, version),
                     DrivableAreaMap(map, ego_vehicle::footprint(current.ego.pose).center.position(), kDrivableAreaRadius),
-                    route_lane_ids(map, current.roadblock_ids),
-                    route_centerline(map, current.roadblock_ids, current.ego.pose),
+                    RouteLaneIds{std::move(route.lanes)},
+                    route.start,
+                    std::move(route.centerline),
                     scene.future_trajectory(8)};
   for (int k = 0; k <= Scene::kCurrentFrame; ++k)
-    cache.past_human_states.push_back(logged_ego_state(scene.frames[k].ego, scene.frames[k].timestamp_us));
+    cache.past_human_states.push_back(
+        logged_ego_state(navsim_ego_status(scene.frames[k].ego), scene.frames[k].timestamp_us));
   if (version == NavsimVersion::v2)
     remove_initial_overlaps(cache.observation, ego_vehicle::footprint(current.ego.pose));
   return cache;

@@ -5,7 +5,7 @@
 
 #include <string>
 
-#include "geometry/polyline.h"
+#include "geometry/discrete_path.h"
 #include "metrics/drivable_area.h"
 #include "metrics/ego_state.h"
 #include "metrics/observation.h"
@@ -22,8 +22,11 @@ struct MetricCache {
   int64_t timestamp_us = 0;
   Observation observation;         // 51 (v1) / 41 (v2) steps at 0.1 s
   DrivableAreaMap drivable_area;   // ±100 m around the ego box centre
-  RouteLaneIds route_lanes;        // of the uncorrected route; PDM-Closed's correction comes with §9
-  Polyline centerline;             // route_centerline (navsim.md §9)
+  // PDM-Closed's route (§9, pdm_route): the lanes of the corrected route, the lane it starts in
+  // (whose speed limit its IDM policies follow) and its centerline.
+  RouteLaneIds route_lanes;
+  LaneGraphNode starting_lane;
+  DiscretePath centerline;
   Trajectory human_trajectory;     // 8 logged poses at 0.5 s in the current ego frame
   // v2 `past_human_trajectory` (§8): the logged ego states of the 4 history frames (−1.5 … 0 s)
   // with their time stamps; history comfort (§6 HC) prepends them. Empty: HC = 1.
@@ -35,6 +38,11 @@ struct MetricCache {
 
 // v2 also removes the objects overlapping the initial ego box from the observation (§6).
 MetricCache build_metric_cache(const Scene& scene, NavsimVersion version);
+
+// The ego status as NAVSIM's scene loader holds it (navsim.md §12): velocity and acceleration
+// rounded to float32, the world pose kept in float64. Everything the scorer and PDM-Closed read of
+// the logged ego goes through it.
+EgoStatus navsim_ego_status(const EgoStatus& logged);
 
 // A logged ego status as a scorer state stamped `time_us` (§8: steering and yaw terms zero).
 EgoState logged_ego_state(const EgoStatus& ego, int64_t time_us);

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <unordered_set>
 
 #include "common/error.h"
 #include "metrics/pdm_score.h"
@@ -12,7 +11,6 @@
 #include "metrics/scorer.h"
 #include "metrics/simulate.h"
 #include "scene/ego_vehicle.h"
-#include "scene/route.h"
 
 namespace sgdrive {
 
@@ -31,8 +29,7 @@ constexpr double kIdmAccel = 1.5;         // a, m/s²
 constexpr double kIdmDecel = 3.0;         // b, m/s²
 constexpr double kIdmExponent = 10;
 constexpr int kLeaderUpdateEvery = 2;     // leader search on even step indices only
-constexpr double kCorridorHorizonS = 5;   // corridor length = max target speed × 5 s
-constexpr double kMinPathProgress = 1e-5; // poses are taken at x clipped to [1e-5, length]
+constexpr double kFallbackSpeedLimit = 15;  // m/s, when the starting lane has none
 
 // navsim.md §9 "PDM-Closed's own forecast".
 constexpr double kForecastRadius = 100;
@@ -62,16 +59,16 @@ double idm_acceleration(double v, double x, double target_speed, const Leader& l
   return std::clamp(acc, -kIdmDecel, kIdmAccel);
 }
 
-// The forecast entries that may touch the corridor around `ahead`, ascending. Every point of the
-// buffer lies within half the ego width·√2 of the path (square caps), so an entry whose bounds
+// The forecast entries that may touch the corridor around `line`, ascending. Every point of the
+// buffer lies within half the ego width·√2 of the line (square caps), so an entry whose bounds
 // stay off every segment's box grown by that much (and a centimetre for GEOS's rounding) cannot
 // intersect it. Buffering and intersecting the corridor dominate PDM-Closed's time, and most
 // searches have nothing near.
-std::vector<size_t> corridor_candidates(const Polyline& ahead, const OccupancyMap& map) {
+std::vector<size_t> corridor_candidates(const std::vector<Vec2>& line, const OccupancyMap& map) {
   const double reach = ego_vehicle::kWidth / 2 * std::sqrt(2.0) + 0.01;
   std::vector<Bounds> segments;
-  for (size_t i = 1; i < ahead.size(); ++i) {
-    Bounds segment = bounds_of({ahead.points()[i - 1], ahead.points()[i]});
+  for (size_t i = 0; i < line.size(); ++i) {
+    Bounds segment = bounds_of({line[i > 0 ? i - 1 : 0], line[i]});
     segment.extend(Vec2(segment.min_x - reach, segment.min_y - reach));
     segment.extend(Vec2(segment.max_x + reach, segment.max_y + reach));
     segments.push_back(segment);
@@ -83,22 +80,35 @@ std::vector<size_t> corridor_candidates(const Polyline& ahead, const OccupancyMa
   return candidates;
 }
 
+// The driving corridor of one path (§9 "Leaders"): the path from the ego's starting progress to
+// the distance the fastest policy covers in 5 s, buffered by half the ego width with square caps.
+// PDM-Closed builds it once per path, at the start, for all 50 steps.
+struct Corridor {
+  std::vector<Vec2> line;
+  Geometry shape;
+};
+
+Corridor driving_corridor(const DiscretePath& path, double start, double max_target_speed) {
+  Corridor corridor;
+  corridor.line = path.substring(start, start + max_target_speed * kSteps * kStepS);
+  Geometry line = corridor.line.size() > 1 ? Geometry::linestring(corridor.line) : Geometry::point(corridor.line[0]);
+  corridor.shape = line.buffer(ego_vehicle::kWidth / 2, CapStyle::square);
+  return corridor;
+}
+
 // The nearest forecast entry ahead in the corridor (§9 "Leaders"), else the path's end.
-Leader find_leader(const Polyline& path, double progress, const SE2& pose, double corridor_length,
+Leader find_leader(const DiscretePath& path, double progress, const SE2& pose, const Corridor& corridor,
                    const OccupancyMap& map) {
-  Leader none{path.length(), 0, ego_vehicle::kHalfLength};
-  Polyline ahead = path.slice(progress, progress + corridor_length);
-  if (ahead.size() < 2 || ahead.length() <= 0) return none;
-  const std::vector<size_t> candidates = corridor_candidates(ahead, map);
+  const Leader none{path.length(), 0, ego_vehicle::kHalfLength};
+  const std::vector<size_t> candidates = corridor_candidates(corridor.line, map);
   if (candidates.empty()) return none;
-  Geometry corridor = Geometry::linestring(ahead.points()).buffer(ego_vehicle::kWidth / 2, CapStyle::square);
   Geometry footprint = Geometry::from_box(ego_vehicle::footprint(pose));
   bool found = false;
   Leader best;
   double best_distance = 0;
   for (size_t i : candidates) {
-    if (!map.polygon(i).intersects(corridor)) continue;
-    if (path.project(map.polygon(i).centroid()).s <= progress) continue;
+    if (!map.polygon(i).intersects(corridor.shape)) continue;
+    if (path.line().project(map.polygon(i).centroid()).s <= progress) continue;
     double distance = footprint.distance(map.polygon(i));
     if (found && distance >= best_distance) continue;
     found = true;
@@ -106,15 +116,15 @@ Leader find_leader(const Polyline& path, double progress, const SE2& pose, doubl
     double speed = 0;  // static objects and red lights
     if (!map.is_red_light(i) && is_dynamic(map.objects()[i].cls)) {
       const WorldObject& o = map.objects()[i];
-      speed = o.velocity.norm() * std::cos(o.box.center.heading - pose.heading);
+      speed = o.velocity.norm() * std::cos(wrap_angle(o.box.center.heading - pose.heading));
     }
     best = {progress + distance, speed, 0};
   }
   return found ? best : none;
 }
 
-EgoState path_state(const Polyline& path, double x, int64_t time_us) {
-  SE2 pose = path.pose_at(std::clamp(x, kMinPathProgress, path.length()));
+EgoState path_state(const DiscretePath& path, double x, int64_t time_us) {
+  SE2 pose = path.interpolate(x);
   EgoState s;
   s.x = pose.x;
   s.y = pose.y;
@@ -124,16 +134,16 @@ EgoState path_state(const Polyline& path, double x, int64_t time_us) {
 }
 
 // One IDM proposal: 51 unsimulated states along `path` (§9 "Proposals", "Leader search").
-std::vector<EgoState> idm_proposal(const Polyline& path, double target_speed, double corridor_length,
-                                   const EgoState& ego, const Observation& forecast) {
-  double x = path.project({ego.x, ego.y}).s;
+std::vector<EgoState> idm_proposal(const DiscretePath& path, double target_speed, const Corridor& corridor,
+                                   double start, const EgoState& ego, const Observation& forecast) {
+  double x = start;
   double v = ego.vx;
   std::vector<EgoState> states{path_state(path, x, ego.time_us)};
   Leader leader;  // zero-initialised step-0 entry
   for (int step = 1; step <= kSteps; ++step) {
     if (step % kLeaderUpdateEvery == 0) {
       const EgoState& prev = states.back();
-      leader = find_leader(path, x, SE2(prev.x, prev.y, prev.heading), corridor_length, forecast.steps[step]);
+      leader = find_leader(path, x, SE2(prev.x, prev.y, prev.heading), corridor, forecast.steps[step]);
     }
     double acc = idm_acceleration(v, x, target_speed, leader);
     x += kStepS * v;
@@ -145,39 +155,21 @@ std::vector<EgoState> idm_proposal(const Polyline& path, double target_speed, do
 
 }  // namespace
 
-PdmClosedInput pdm_closed_input(const Scene& scene) {
+PdmClosedInput pdm_closed_input(const Scene& scene, const MetricCache& cache) {
   require(scene.map != nullptr, "scene {}: PDM-Closed needs the scene's map", scene.metadata.token);
   const Map& map = *scene.map;
   const Frame& frame = scene.current();
   PdmClosedInput input;
-  input.ego.x = frame.ego.pose.x;
-  input.ego.y = frame.ego.pose.y;
-  input.ego.heading = frame.ego.pose.heading;
-  input.ego.vx = frame.ego.velocity.x;
-  input.ego.vy = frame.ego.velocity.y;
-  input.ego.ax = frame.ego.acceleration.x;
-  input.ego.ay = frame.ego.acceleration.y;
-  input.ego.time_us = frame.timestamp_us;
+  input.ego = logged_ego_state(cache.ego, frame.timestamp_us);
   input.objects = world_objects(frame);
-
-  std::vector<LaneGraphNode> lanes = route_lanes(map, route_blocks(map, frame.roadblock_ids));
-  double best_heading_error = INFINITY;
-  std::unordered_set<MapId> route_connectors;
-  for (const LaneGraphNode& node : lanes) {
-    if (node.is_connector) route_connectors.insert(node.id);
-    const Ring& polygon = map.polygon(node.is_connector ? MapLayer::lane_connector : MapLayer::lane, node.id);
-    if (!point_in_ring(polygon, frame.ego.pose.position())) continue;
-    const Polyline& baseline = node.is_connector ? map.lane_connector(node.id)->baseline : map.lane(node.id)->baseline;
-    double limit = node.is_connector ? map.lane_connector(node.id)->speed_limit_mps : map.lane(node.id)->speed_limit_mps;
-    double error = std::abs(wrap_angle(baseline.heading_at(baseline.project(frame.ego.pose.position()).s) -
-                                       frame.ego.pose.heading));
-    if (error < best_heading_error) {
-      best_heading_error = error;
-      input.speed_limit_mps = limit > 0 ? limit : 15;  // §9: 15 m/s when the limit is absent
-    }
+  const LaneGraphNode start = cache.starting_lane;
+  if (start.id != kNoId) {
+    const double limit =
+        start.is_connector ? map.lane_connector(start.id)->speed_limit_mps : map.lane(start.id)->speed_limit_mps;
+    input.speed_limit_mps = limit > 0 ? limit : kFallbackSpeedLimit;
   }
   for (MapId id : red_lane_connectors(frame))
-    if (route_connectors.count(id)) input.red_lights.push_back({id, map.lane_connector(id)->polygon});
+    if (cache.route_lanes.contains(id, true)) input.red_lights.push_back({id, map.lane_connector(id)->polygon});
   return input;
 }
 
@@ -224,7 +216,7 @@ Observation pdm_closed_forecast(const PdmClosedInput& input) {
   return forecast;
 }
 
-std::vector<std::vector<EgoState>> pdm_closed_proposals(const PdmClosedInput& input, const Polyline& centerline,
+std::vector<std::vector<EgoState>> pdm_closed_proposals(const PdmClosedInput& input, const DiscretePath& centerline,
                                                         const Observation& forecast) {
   require(centerline.size() >= 2, "PDM-Closed needs a route centerline with at least 2 points, got {}",
           centerline.size());
@@ -233,12 +225,15 @@ std::vector<std::vector<EgoState>> pdm_closed_proposals(const PdmClosedInput& in
   require(std::isfinite(input.ego.x) && std::isfinite(input.ego.y) && std::isfinite(input.ego.vx),
           "PDM-Closed: non-finite ego state");
   require(input.speed_limit_mps > 0, "PDM-Closed: speed limit must be positive, got {}", input.speed_limit_mps);
-  double corridor_length = kSpeedFractions.back() * input.speed_limit_mps * kCorridorHorizonS;
+  const double max_target_speed = kSpeedFractions.back() * input.speed_limit_mps;
   std::vector<std::vector<EgoState>> proposals;
   for (double offset : kLateralOffsets) {
-    Polyline path = offset == 0 ? centerline : centerline.offset(offset);
+    const DiscretePath path = offset == 0 ? centerline : centerline.parallel(offset);
+    const double start = path.line().project({input.ego.x, input.ego.y}).s;
+    const Corridor corridor = driving_corridor(path, start, max_target_speed);
     for (double fraction : kSpeedFractions)
-      proposals.push_back(idm_proposal(path, fraction * input.speed_limit_mps, corridor_length, input.ego, forecast));
+      proposals.push_back(
+          idm_proposal(path, fraction * input.speed_limit_mps, corridor, start, input.ego, forecast));
   }
   return proposals;
 }
@@ -272,7 +267,7 @@ std::vector<EgoState> pdm_closed_trajectory(const PdmClosedInput& input, const M
 }
 
 void add_pdm_closed_reference(const Scene& scene, MetricCache& cache) {
-  PdmClosedInput input = pdm_closed_input(scene);
+  PdmClosedInput input = pdm_closed_input(scene, cache);
   Observation forecast = pdm_closed_forecast(input);
   std::swap(cache.observation, forecast);
   try {

@@ -16,7 +16,8 @@ namespace sgdrive {
 // The reference trajectory: 0..5 s at 0.1 s (navsim.md §8 `trajectory`).
 constexpr int kPdmClosedStates = 51;
 
-// What PDM-Closed sees of a scene's current frame (the centerline comes from the metric cache).
+// What PDM-Closed sees of a scene's current frame (its route and centerline come from the metric
+// cache).
 struct PdmClosedInput {
   EgoState ego;                                    // current state, stamped with the frame's time
   double speed_limit_mps = 15;                     // of the starting lane; 15 m/s when unknown (§9)
@@ -24,9 +25,10 @@ struct PdmClosedInput {
   std::vector<OccupancyMap::RedLight> red_lights;  // on-route lane connectors with a red light
 };
 
-// The pieces above from the scene's current frame. The starting lane is the on-route lane or
-// connector containing the rear axle with the smallest heading error (§9 "Starting lane").
-PdmClosedInput pdm_closed_input(const Scene& scene);
+// The pieces above from the scene's current frame and its metric cache: the ego as NAVSIM loads it,
+// the speed limit of the cache's starting lane (§9 "Starting lane"), the red lights on the lane
+// connectors of the corrected route.
+PdmClosedInput pdm_closed_input(const Scene& scene, const MetricCache& cache);
 
 // PDM-Closed's own forecast (§9): objects within 100 m of the ego box centre (at most 50 vehicles,
 // 25 pedestrians, 10 bicycles, 50 static objects, nearest first), agents at constant speed along
@@ -36,8 +38,9 @@ PdmClosedInput pdm_closed_input(const Scene& scene);
 Observation pdm_closed_forecast(const PdmClosedInput& input);
 
 // The 15 proposals' unsimulated states (x, y, heading; velocities zero), 51 each, in NAVSIM's
-// order: path-major (centerline, −1 m, +1 m), then target-speed fractions 0.2 … 1.0.
-std::vector<std::vector<EgoState>> pdm_closed_proposals(const PdmClosedInput& input, const Polyline& centerline,
+// order: path-major (centerline, its parallel copies at −1 m and +1 m), then target-speed
+// fractions 0.2 … 1.0. Poses are the paths interpolated at the IDM progress.
+std::vector<std::vector<EgoState>> pdm_closed_proposals(const PdmClosedInput& input, const DiscretePath& centerline,
                                                         const Observation& forecast);
 
 // The selected proposal (51 states). `forecast_cache` is the scene's metric cache with its

@@ -38,7 +38,7 @@ PdmEvaluation evaluate_pdm(const std::vector<EgoState>& simulated, const MetricC
   e.sub.driving_direction = driving_direction_compliance(geometry);
   e.sub.time_to_collision = time_to_collision_within_bound(simulated, geometry, cache);
   e.sub.comfort = comfort_checks(simulated).score;
-  e.raw_progress = raw_progress(simulated, cache.centerline);
+  e.raw_progress = raw_progress(simulated, cache.centerline.line());
   return e;
 }
 

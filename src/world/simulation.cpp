@@ -235,7 +235,7 @@ WorldSnapshot World::snapshot(double t0, bool with_command) const {
     snap.actors.push_back({static_tokens_[i], statics_[i].cls, statics_[i].box, statics_[i].height, {}});
   snap.traffic_lights = lights_.statuses(t_);
   snap.route_roadblock_ids = expert_.route(ego);
-  if (with_command) snap.command = driving_command(route_centerline(map_, snap.route_roadblock_ids, ego.pose), ego.pose);
+  if (with_command) snap.command = driving_command(pdm_route(map_, snap.route_roadblock_ids, ego.pose).centerline.line(), ego.pose);
   return snap;
 }
 

@@ -35,8 +35,11 @@ TEST(AgentInput, HistoryRelativeToTheCurrentPoseAndNothingElse) {
     EXPECT_NEAR(in.ego[i].pose.x, 2.0 * (i - 3), 1e-12);
     EXPECT_NEAR(in.ego[i].pose.y, 0, 1e-12);
     EXPECT_NEAR(in.ego[i].pose.heading, 0, 1e-12);
-    EXPECT_EQ(in.ego[i].velocity.x, 3.0 + i);  // logged vehicle-frame values, untouched
+    EXPECT_EQ(in.ego[i].velocity.x, 3.0 + i);  // logged vehicle-frame values
     EXPECT_EQ(in.ego[i].acceleration.x, 0.5 * i);
+    // ... held in float32, as NAVSIM's AgentInput holds them (navsim.md §12).
+    EXPECT_EQ(in.ego[i].acceleration.y, double(-0.1f));
+    EXPECT_NE(in.ego[i].acceleration.y, -0.1);
   }
   EXPECT_EQ(in.current().command, (std::array<float, 4>{1, 0, 0, 0}));  // left
   EXPECT_EQ(in.ego[0].command, (std::array<float, 4>{0, 1, 0, 0}));     // forward

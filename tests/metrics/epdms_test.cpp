@@ -75,7 +75,7 @@ std::vector<EgoState> lateral_profile(const std::vector<double>& offset, const s
 
 double lk(const std::vector<EgoState>& states) {
   MetricCache cache = road_v2();
-  return lane_keeping(pdm_geometry(states, cache), cache.centerline);
+  return lane_keeping(pdm_geometry(states, cache), cache.centerline.line());
 }
 
 TEST(Epdms, LaneKeepingNeedsTwoSecondsOffTheCenterline) {
@@ -369,7 +369,7 @@ TEST(Epdms, HumanZeroReplacesTheAgentsValueByOne) {
   // centre is 1.2 m from the centerline for 4 s (LK 0); both drive straight(10).
   MetricCache cache = road_v2();
   cache.ego.pose = SE2(0, -3.2, 0);
-  cache.centerline = Polyline({{-100, -2}, {300, -2}});
+  cache.centerline = DiscretePath(discrete_states(Polyline({{-100, -2}, {300, -2}})));
   cache.human_trajectory = straight(10);
   EpdmsResult unfiltered = score_proposals_epdms(cache, {straight(10)}, 1, false);
   EXPECT_EQ(unfiltered.proposals[0].sub.drivable_area, 0);
@@ -385,11 +385,13 @@ TEST(Epdms, HumanZeroReplacesTheAgentsValueByOne) {
   const EpdmsProposal& p = filtered.proposals[0];
   EXPECT_EQ(p.sub.drivable_area, 1);
   EXPECT_EQ(p.sub.lane_keeping, 1);
-  // The product and the weighted sum use the filtered values (post issue-151 fix): every
-  // sub-score is 1 (EP: the unfiltered masked progress is 0, so the ≤ 5 m branch).
+  // The product and the weighted sum use the filtered values (NAVSIM's 2025-09 fix): every
+  // sub-score is 1 (EP: the unfiltered masked progress is 0, so the ≤ 5 m branch). The
+  // `pdm_score` column keeps the value before the filter, as NAVSIM writes it (navsim.md §12).
   EXPECT_EQ(p.sub.ego_progress, 1);
-  EXPECT_DOUBLE_EQ(p.pdm_score, 1);
   EXPECT_DOUBLE_EQ(p.score, 1);
+  EXPECT_DOUBLE_EQ(p.pdm_score, 0);
+  EXPECT_DOUBLE_EQ(p.pdm_score, unfiltered.proposals[0].pdm_score);
 }
 
 TEST(Epdms, HumanHalfCollisionDoesNotTriggerTheFilter) {
@@ -405,7 +407,8 @@ TEST(Epdms, HumanHalfCollisionDoesNotTriggerTheFilter) {
   EXPECT_EQ(p.sub.time_to_collision, 1);
   // EP: no reference, best = 0.5 · raw > 5 m, the unmasked raw / best = 2, clipped to 1.
   EXPECT_EQ(p.sub.ego_progress, 1);
-  EXPECT_DOUBLE_EQ(p.pdm_score, 0.5 * 14 / 14);
+  EXPECT_DOUBLE_EQ(p.score, 0.5 * 14 / 14);      // EC empty: denominator 14
+  EXPECT_DOUBLE_EQ(p.pdm_score, 0.5 * 9 / 14);   // before the filter: TTC 0 counts
   EpdmsResult unfiltered = score_proposals_epdms(cache, {straight(10)}, 1, false);
   EXPECT_EQ(unfiltered.proposals[0].sub.time_to_collision, 0);
   EXPECT_DOUBLE_EQ(unfiltered.proposals[0].pdm_score, 0.5 * 9 / 14);
@@ -427,7 +430,7 @@ TEST(Epdms, BadInputsAreErrorsNamingTheScene) {
   MetricCache v1 = road_cache({});
   EXPECT_THROW(score_proposals_epdms(v1, {straight(10)}), Error);  // a v1 cache is not a v2 cache
   MetricCache no_route = road_v2();
-  no_route.centerline = Polyline();
+  no_route.centerline = DiscretePath();
   EXPECT_THROW(score_proposals_epdms(no_route, {straight(10)}), Error);
 }
 

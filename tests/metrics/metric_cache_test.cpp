@@ -135,7 +135,7 @@ TEST(DrivableArea, StrictInterior) {
 
 TEST(DrivableArea, RouteLaneIdsKnowTheLayer) {
   auto map = small_map();
-  RouteLaneIds route = route_lane_ids(*map, {1, 3, 1});  // duplicates removed
+  RouteLaneIds route{route_lanes(*map, route_blocks(*map, {1, 3, 1}))};  // duplicates removed
   EXPECT_EQ(route.lanes.size(), 3u);
   EXPECT_TRUE(route.contains(11, false));
   EXPECT_TRUE(route.contains(12, false));

@@ -42,7 +42,7 @@ PdmClosedInput road_input(std::vector<WorldObject> objects = {},
 // PDM-Closed on the road: a cache whose observation is the forecast of `input`.
 std::vector<EgoState> plan(const PdmClosedInput& input) {
   MetricCache cache = road_cache({});
-  cache.centerline = Polyline({{-100, -2}, {200, -2}});
+  cache.centerline = DiscretePath(discrete_states(Polyline({{-100, -2}, {200, -2}})));
   cache.observation = pdm_closed_forecast(input);
   return pdm_closed_trajectory(input, cache);
 }
@@ -170,7 +170,7 @@ TEST(PdmClosed, ReferenceOfGeneratedScenes) {
     // centerline, which passes near the ego), and never moves backwards along the centerline.
     EXPECT_LT(distance({ref[0].x, ref[0].y}, scene.current().ego.pose.position()), 3);
     for (size_t i = 1; i < ref.size(); ++i)
-      EXPECT_GE(cache.centerline.project({ref[i].x, ref[i].y}).s, cache.centerline.project({ref[i - 1].x, ref[i - 1].y}).s - 1e-6);
+      EXPECT_GE(cache.centerline.line().project({ref[i].x, ref[i].y}).s, cache.centerline.line().project({ref[i - 1].x, ref[i - 1].y}).s - 1e-6);
     // The ground-truth observation is back in place.
     ASSERT_EQ(cache.observation.steps.size(), 51u);
     EXPECT_EQ(cache.observation.steps[0].objects().size(), ground_truth_objects);

@@ -83,7 +83,7 @@ inline MetricCache cruising_cache(const std::string& token, const std::vector<Wo
   cache.ego.pose = SE2(0, -2, 0);
   cache.ego.velocity = {10, 0};
   cache.timestamp_us = 1'000'000;
-  cache.centerline = Polyline({{-100, -2}, {centerline_end, -2}});
+  cache.centerline = DiscretePath(discrete_states(Polyline({{-100, -2}, {centerline_end, -2}})));
   return cache;
 }
 

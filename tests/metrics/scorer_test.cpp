@@ -129,7 +129,7 @@ TEST(Scorer, BadTrajectoriesAreErrorsNamingTheScene) {
 
 TEST(Scorer, BrokenCacheIsAnErrorNamingTheScene) {
   MetricCache cache = cruising_cache();
-  cache.centerline = Polyline();  // no route
+  cache.centerline = DiscretePath();  // no route
   try {
     score_proposals(cache, {straight(10)});
     FAIL() << "scored without a centerline";

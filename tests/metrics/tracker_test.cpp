@@ -184,7 +184,37 @@ std::vector<double> profile(const std::vector<double>& scale, const std::vector<
   for (int k = 1; k < kN; ++k) out[k] = z[0] + (sum += z[k]) * kDt;
   return out;
 }
+
+// NAVSIM's jerk penalty (§3.4), built as its numpy code builds it: D = zeros(38, 39); D[:, 1:] = I;
+// D[:, :-1] = −I (which overwrites all but the last row's +1); R = [0 | D]; 1e-4·RᵀR.
+Matrix navsim_jerk_penalty() {
+  const int rows = kN - 2;
+  Matrix d(rows, std::vector<double>(rows + 1, 0));
+  for (int i = 0; i < rows; ++i) d[i][i + 1] = 1;
+  for (int i = 0; i < rows; ++i)
+    for (int j = 0; j < rows; ++j) d[i][j] = i == j ? -1 : 0;
+  Matrix penalty(kN, std::vector<double>(kN, 0));
+  for (int i = 0; i < kN; ++i)
+    for (int j = 0; j < kN; ++j) {
+      double sum = 0;
+      for (int r = 0; r < rows; ++r) sum += (i > 0 ? d[r][i - 1] : 0) * (j > 0 ? d[r][j - 1] : 0);
+      penalty[i][j] = 1e-4 * sum;
+    }
+  return penalty;
+}
 }  // namespace dense
+
+TEST(Tracker, NavsimJerkPenaltyIsNotADifferenceMatrix) {
+  // Written out (§3.4): λ on the diagonal of a_0 … a_38 (unknowns 1 … 39), −λ between a_37 and
+  // a_38 only, nothing on v0 and no other off-diagonal entry.
+  const dense::Matrix p = dense::navsim_jerk_penalty();
+  for (int i = 0; i < dense::kN; ++i)
+    for (int j = 0; j < dense::kN; ++j) {
+      double expected = i == j && i > 0 ? 1e-4 : 0;
+      if ((i == 38 && j == 39) || (i == 39 && j == 38)) expected = -1e-4;
+      EXPECT_EQ(p[i][j], expected) << i << ", " << j;
+    }
+}
 
 TEST(Tracker, ProfilesEqualTheDenseNormalEquationsToTheBit) {
   // An S-bend with a speed change, at UTM-like coordinates.
@@ -203,12 +233,18 @@ TEST(Tracker, ProfilesEqualTheDenseNormalEquationsToTheBit) {
     last.push_back(k);
     y.push_back(r % 2 == 0 ? reference[k + 1].x - reference[k].x : reference[k + 1].y - reference[k].y);
   }
-  dense::Matrix jerk(kN, std::vector<double>(kN, 0));  // 1e-4·‖a_{j+1} − a_j‖², §3.4
+  const std::vector<double> velocity = dense::profile(scale, last, y, dense::navsim_jerk_penalty());
+  // The penalty nuPlan intended (a true first difference) fits another profile: the comparison
+  // below tells the two apart.
+  dense::Matrix difference(kN, std::vector<double>(kN, 0));
   for (int j = 1; j + 1 < kN; ++j) {
-    jerk[j][j] += 1e-4, jerk[j + 1][j + 1] += 1e-4;
-    jerk[j][j + 1] -= 1e-4, jerk[j + 1][j] -= 1e-4;
+    difference[j][j] += 1e-4, difference[j + 1][j + 1] += 1e-4;
+    difference[j][j + 1] -= 1e-4, difference[j + 1][j] -= 1e-4;
   }
-  const std::vector<double> velocity = dense::profile(scale, last, y, jerk);
+  const std::vector<double> intended = dense::profile(scale, last, y, difference);
+  double gap = 0;
+  for (int k = 0; k < kN; ++k) gap = std::max(gap, std::abs(intended[k] - velocity[k]));
+  EXPECT_GT(gap, 1e-4);
   std::vector<double> speeds(velocity), heading_steps;
   std::vector<int> steps;
   for (int k = 0; k < kN; ++k) {
