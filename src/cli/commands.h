@@ -39,10 +39,10 @@ struct EvaluateRequest {
   std::string split = "test";
   std::string agent;
   std::string checkpoint;  // the run of a learned agent
-  std::string trajectories;  // --agent trajectories: the user's file (trajectory_file_agent.h)
   std::vector<std::string> metrics = {"pdms"};  // pdms, epdms or both: the agent plans once
   std::string out;         // per-scene CSV; the summary JSON goes beside it
   int threads = 0;
+  std::string trajectories;  // --agent trajectories: the user's file (trajectory_file_agent.h)
 };
 void run_evaluate(const EvaluateRequest& request);
 // Where one metric's CSV goes when several are asked for: OUT.csv -> OUT-<metric>.csv.

@@ -66,3 +66,38 @@ if "$sgdrive" evaluate --data "$tmp/mini.sqlite" --split nosuch --agent human --
 fi
 grep -q nosuch "$tmp/err"
 [ ! -e "$tmp/x.csv" ]
+
+# --agent trajectories: the constant-velocity agent's plans, written out by `sgdrive plan` and fed
+# back as a user's file (CSV, one row per pose), score exactly as the agent itself.
+traj=$tmp/supplied.csv
+echo "token,pose,x,y,heading" >"$traj"
+for token in $("$sgdrive" info --data "$tmp/mini.sqlite" --list $split); do
+  "$sgdrive" plan --data "$tmp/mini.sqlite" --token "$token" --agent constant_velocity |
+    awk -v t="$token" -F'[:,]' '/"heading"/ { h = $2 } /"x"/ { x = $2 } /"y"/ { y = $2; gsub(/ /, "", h); gsub(/ /, "", x); gsub(/ /, "", y); print t "," k++ "," x "," y "," h }' >>"$traj"
+done
+[ "$(wc -l <"$traj")" -gt 8 ]
+"$sgdrive" evaluate --data "$tmp/mini.sqlite" --split $split --agent trajectories --trajectories "$traj" --metric pdms,epdms --out "$tmp/supplied.csv.out.csv" >/dev/null
+cmp "$tmp/supplied.csv.out-pdms.csv" "$tmp/constant_velocity-pdms-1.csv"
+cmp "$tmp/supplied.csv.out-epdms.csv" "$tmp/constant_velocity-epdms-1.csv"
+grep -q '"agent": "trajectories"' "$tmp/supplied.csv.out-pdms.json"
+# A scene missing from the file, and one with a NaN pose, are scored valid = False with the reason
+# logged; the others keep their scores.
+first=$(sed -n 2p "$traj" | cut -d, -f1)
+second=$(awk -F, -v f="$first" 'NR > 1 && $1 != f { print $1; exit }' "$traj")
+awk -F, -v f="$first" -v s="$second" 'BEGIN { OFS = "," } $1 == f { next } $1 == s && $2 == 3 { $3 = "nan" } { print }' "$traj" >"$tmp/holes.csv"
+"$sgdrive" evaluate --data "$tmp/mini.sqlite" --split $split --agent trajectories --trajectories "$tmp/holes.csv" --out "$tmp/holes-out.csv" 2>"$tmp/err" >/dev/null
+grep -q "no trajectory for scene $first" "$tmp/err"
+grep -q "scene $second: pose 3" "$tmp/err"
+[ "$(grep -c ',False,' "$tmp/holes-out.csv")" -eq 2 ]
+diff <(grep -v -e "^$first," -e "^$second," "$tmp/holes-out.csv") <(grep -v -e "^$first," -e "^$second," "$tmp/constant_velocity-pdms-1.csv")
+# A malformed file is one error naming the file and line, and nothing is written.
+printf 'token,pose,x,y,heading\na,0,1,two,3\n' >"$tmp/bad.csv"
+if "$sgdrive" evaluate --data "$tmp/mini.sqlite" --split $split --agent trajectories --trajectories "$tmp/bad.csv" --out "$tmp/bad-out.csv" 2>"$tmp/err"; then
+  echo "a malformed trajectory file accepted"; exit 1
+fi
+grep -q "bad.csv: line 2: 'two' is not a number" "$tmp/err"
+[ ! -e "$tmp/bad-out.csv" ]
+if "$sgdrive" evaluate --data "$tmp/mini.sqlite" --split $split --agent trajectories --out "$tmp/x.csv" 2>"$tmp/err"; then
+  echo "--agent trajectories without a file accepted"; exit 1
+fi
+grep -q -- "--trajectories FILE" "$tmp/err"
