@@ -16,34 +16,16 @@
 namespace sgdrive {
 namespace {
 
-// Every sub-score but EP, which needs the batch's best progress, plus what EP needs.
+// A proposal's evaluation and the simulated states EC compares across frames.
 struct Evaluated {
-  EpdmsSubScores sub;
-  double raw_progress = 0;
+  EpdmsEvaluation e;
   std::vector<EgoState> simulated;
 };
 
-Evaluated evaluate(std::vector<EgoState> states, const MetricCache& cache, const std::vector<EgoState>& past) {
-  const PdmGeometry geometry = pdm_geometry(states, cache);
-  Evaluated e;
-  e.sub.no_collision = no_at_fault_collisions(states, geometry, cache);
-  e.sub.drivable_area = drivable_area_compliance(geometry);
-  e.sub.driving_direction = driving_direction_compliance(geometry, NavsimVersion::v2);
-  e.sub.traffic_light = traffic_light_compliance(geometry, cache);
-  e.sub.time_to_collision = time_to_collision_within_bound(states, geometry, cache);
-  e.sub.lane_keeping = lane_keeping(geometry, cache.centerline.line());
-  e.sub.history_comfort = history_comfort_checks(past, states).score;
-  e.raw_progress = raw_progress(states, cache.centerline.line());
-  e.simulated = std::move(states);
-  return e;
-}
-
-double masked(const Evaluated& e) { return e.raw_progress * epdms_multiplier(e.sub); }
-
 EpdmsProposal finish(Evaluated e, double best_masked) {
   EpdmsProposal p;
-  p.sub = e.sub;
-  p.sub.ego_progress = ego_progress_score_v2(e.raw_progress, best_masked);
+  p.sub = e.e.sub;
+  p.sub.ego_progress = ego_progress_score_v2(e.e.raw_progress, best_masked);
   p.simulated = std::move(e.simulated);
   return p;
 }
@@ -68,6 +50,23 @@ constexpr int64_t kMaxFrameGapUs = 550000;  // §6 EC: start times at most 0.55 
 
 }  // namespace
 
+double EpdmsEvaluation::masked_progress() const { return raw_progress * epdms_multiplier(sub); }
+
+EpdmsEvaluation evaluate_epdms(const std::vector<EgoState>& states, const MetricCache& cache,
+                               const std::vector<EgoState>& past) {
+  const PdmGeometry geometry = pdm_geometry(states, cache);
+  EpdmsEvaluation e;
+  e.sub.no_collision = no_at_fault_collisions(states, geometry, cache);
+  e.sub.drivable_area = drivable_area_compliance(geometry);
+  e.sub.driving_direction = driving_direction_compliance(geometry, NavsimVersion::v2);
+  e.sub.traffic_light = traffic_light_compliance(geometry, cache);
+  e.sub.time_to_collision = time_to_collision_within_bound(states, geometry, cache);
+  e.sub.lane_keeping = lane_keeping(geometry, cache.centerline.line());
+  e.sub.history_comfort = history_comfort_checks(past, states).score;
+  e.raw_progress = raw_progress(states, cache.centerline.line());
+  return e;
+}
+
 EpdmsResult score_proposals_epdms(const MetricCache& cache, const std::vector<Trajectory>& agent_trajectories,
                                   int threads, bool human_penalty_filter) {
   require(cache.version == NavsimVersion::v2, "scene {}: EPDMS needs a v2 metric cache (navsim.md §12)", cache.token);
@@ -82,24 +81,25 @@ EpdmsResult score_proposals_epdms(const MetricCache& cache, const std::vector<Tr
   result.reference_available =
       simulate_proposals(cache, batch, threads, [&](size_t i, std::vector<EgoState> states) {
         const bool is_human = result.human_filter_applied && i == human;  // no history in its batch: HC = 1 (§6)
-        evaluated[i] = evaluate(std::move(states), cache, is_human ? std::vector<EgoState>{} : cache.past_human_states);
+        evaluated[i].e = evaluate_epdms(states, cache, is_human ? std::vector<EgoState>{} : cache.past_human_states);
+        evaluated[i].simulated = std::move(states);
       });
 
   double reference_masked = 0;
   if (result.reference_available) {
     Evaluated& reference = evaluated.back();
-    reference_masked = masked(reference);
+    reference_masked = reference.e.masked_progress();
     result.reference = finish(std::move(reference), reference_masked);
     result.reference.pdm_score = epdms_pdm_score(result.reference.sub);
     result.reference.score = epdms_score(result.reference.sub);
   }
   // The human is scored alone (§6): no PDM-Closed in its batch, EP normalised by its own progress.
   if (result.human_filter_applied) {
-    const double best = masked(evaluated[human]);
+    const double best = evaluated[human].e.masked_progress();
     result.human = finish(std::move(evaluated[human]), best).sub;
   }
   for (size_t i = 0; i < agent_trajectories.size(); ++i) {
-    const double best = std::max(masked(evaluated[i]), reference_masked);
+    const double best = std::max(evaluated[i].e.masked_progress(), reference_masked);
     EpdmsProposal p = finish(std::move(evaluated[i]), best);
     p.pdm_score = epdms_pdm_score(p.sub);  // NAVSIM's column keeps the value before the filter (§12)
     if (result.human_filter_applied) apply_human_filter(result.human, p.sub);

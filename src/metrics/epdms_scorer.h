@@ -32,6 +32,17 @@ struct EpdmsResult {
   std::vector<EpdmsProposal> proposals;  // one per agent trajectory, in order
 };
 
+// The v2 sub-scores of one simulated proposal but EP, which needs the other proposals of its batch
+// (§6 EP), and the raw progress EP is computed from; HC prepends `past` (none: HC = 1). PDM-Closed
+// selects with it on a v2 cache (§9), as NAVSIM v2's planner scores with the v2 scorer.
+struct EpdmsEvaluation {
+  EpdmsSubScores sub;  // ego_progress 0 until the batch is known
+  double raw_progress = 0;
+  double masked_progress() const;  // raw · NC · DAC · DDC · TLC
+};
+EpdmsEvaluation evaluate_epdms(const std::vector<EgoState>& simulated, const MetricCache& cache,
+                               const std::vector<EgoState>& past);
+
 // Scores every agent trajectory of a v2 metric cache. As score_proposals (scorer.h): each agent
 // proposal is batched with PDM-Closed's reference only, so results do not depend on the others
 // nor on `threads`. With `human_penalty_filter` (NAVSIM's default), every sub-score the human

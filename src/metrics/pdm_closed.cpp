@@ -3,8 +3,11 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <set>
+#include <string>
 
 #include "common/error.h"
+#include "metrics/epdms_scorer.h"
 #include "metrics/pdm_score.h"
 #include "metrics/progress.h"
 #include "metrics/resample.h"
@@ -98,7 +101,7 @@ Corridor driving_corridor(const DiscretePath& path, double start, double max_tar
 
 // The nearest forecast entry ahead in the corridor (§9 "Leaders"), else the path's end.
 Leader find_leader(const DiscretePath& path, double progress, const SE2& pose, const Corridor& corridor,
-                   const OccupancyMap& map) {
+                   const OccupancyMap& map, const std::set<std::string>& collided_lights) {
   const Leader none{path.length(), 0, ego_vehicle::kHalfLength};
   const std::vector<size_t> candidates = corridor_candidates(corridor.line, map);
   if (candidates.empty()) return none;
@@ -107,6 +110,7 @@ Leader find_leader(const DiscretePath& path, double progress, const SE2& pose, c
   Leader best;
   double best_distance = 0;
   for (size_t i : candidates) {
+    if (map.is_red_light(i) && collided_lights.count(map.token(i))) continue;
     if (!map.polygon(i).intersects(corridor.shape)) continue;
     if (path.line().project(map.polygon(i).centroid()).s <= progress) continue;
     double distance = footprint.distance(map.polygon(i));
@@ -135,7 +139,8 @@ EgoState path_state(const DiscretePath& path, double x, int64_t time_us) {
 
 // One IDM proposal: 51 unsimulated states along `path` (§9 "Proposals", "Leader search").
 std::vector<EgoState> idm_proposal(const DiscretePath& path, double target_speed, const Corridor& corridor,
-                                   double start, const EgoState& ego, const Observation& forecast) {
+                                   double start, const EgoState& ego, const Observation& forecast,
+                                   const std::set<std::string>& collided_lights) {
   double x = start;
   double v = ego.vx;
   std::vector<EgoState> states{path_state(path, x, ego.time_us)};
@@ -143,7 +148,7 @@ std::vector<EgoState> idm_proposal(const DiscretePath& path, double target_speed
   for (int step = 1; step <= kSteps; ++step) {
     if (step % kLeaderUpdateEvery == 0) {
       const EgoState& prev = states.back();
-      leader = find_leader(path, x, SE2(prev.x, prev.y, prev.heading), corridor, forecast.steps[step]);
+      leader = find_leader(path, x, SE2(prev.x, prev.y, prev.heading), corridor, forecast.steps[step], collided_lights);
     }
     double acc = idm_acceleration(v, x, target_speed, leader);
     x += kStepS * v;
@@ -151,6 +156,42 @@ std::vector<EgoState> idm_proposal(const DiscretePath& path, double target_speed
     states.push_back(path_state(path, x, ego.time_us + step * kStepUs));
   }
   return states;
+}
+
+// PDM-Closed's own scorer (§9): v1.1's PDM score of each proposal, EP normalised by the best
+// masked progress among the 15 (§5 EP).
+std::vector<double> pdms_proposal_scores(const std::vector<std::vector<EgoState>>& simulated, const MetricCache& cache) {
+  std::vector<PdmEvaluation> evaluated;
+  double best_progress = 0;
+  for (const std::vector<EgoState>& states : simulated) {
+    evaluated.push_back(evaluate_pdm(states, cache));
+    best_progress = std::max(best_progress, evaluated.back().masked_progress());
+  }
+  std::vector<double> scores;
+  for (PdmEvaluation& e : evaluated) {
+    PdmSubScores& s = e.sub;
+    s.ego_progress = ego_progress_score(e.masked_progress(), best_progress, s.no_collision * s.drivable_area);
+    scores.push_back(pdm_score(s));
+  }
+  return scores;
+}
+
+// NAVSIM v2's planner scores with the v2 scorer's defaults (§6, §9): NC·DAC·DDC·TLC·(5 EP + 5 TTC +
+// 2 LK + 2 HC)/14, without a history (HC = 1), EP normalised among the 15.
+std::vector<double> epdms_proposal_scores(const std::vector<std::vector<EgoState>>& simulated,
+                                          const MetricCache& cache) {
+  std::vector<EpdmsEvaluation> evaluated;
+  double best_masked = 0;
+  for (const std::vector<EgoState>& states : simulated) {
+    evaluated.push_back(evaluate_epdms(states, cache, {}));
+    best_masked = std::max(best_masked, evaluated.back().masked_progress());
+  }
+  std::vector<double> scores;
+  for (EpdmsEvaluation& e : evaluated) {
+    e.sub.ego_progress = ego_progress_score_v2(e.raw_progress, best_masked);
+    scores.push_back(epdms_pdm_score(e.sub));
+  }
+  return scores;
 }
 
 }  // namespace
@@ -195,11 +236,7 @@ Observation pdm_closed_forecast(const PdmClosedInput& input) {
     if (footprint.intersects(Geometry::from_box(o->box))) continue;
     kept.push_back(*o);
   }
-  std::vector<OccupancyMap::RedLight> lights;
-  for (const OccupancyMap::RedLight& light : input.red_lights) {
-    bool fully_inside = Geometry::polygon(light.polygon).contains(footprint);
-    if (!fully_inside) lights.push_back(light);
-  }
+  const std::vector<OccupancyMap::RedLight>& lights = input.red_lights;
 
   Observation forecast;
   for (int step = 0; step < kPdmClosedStates; ++step) {
@@ -207,8 +244,9 @@ Observation pdm_closed_forecast(const PdmClosedInput& input) {
     std::vector<WorldObject> moved = kept;
     for (WorldObject& o : moved) {
       if (!is_dynamic(o.cls)) continue;
-      Vec2 direction = unit(o.box.center.heading);
-      if (dot(o.velocity, direction) < 0) direction = -direction;  // driving backwards
+      // Driving backwards (heading and velocity π/2 or more apart): moves along heading + π.
+      const bool forward = std::abs(wrap_angle(o.box.center.heading - std::atan2(o.velocity.y, o.velocity.x))) < M_PI / 2;
+      const Vec2 direction = unit(o.box.center.heading) * (forward ? 1.0 : -1.0);
       o.box.center = SE2(o.box.center.position() + direction * (o.velocity.norm() * t), o.box.center.heading);
     }
     forecast.steps.emplace_back(std::move(moved), lights);
@@ -226,6 +264,13 @@ std::vector<std::vector<EgoState>> pdm_closed_proposals(const PdmClosedInput& in
           "PDM-Closed: non-finite ego state");
   require(input.speed_limit_mps > 0, "PDM-Closed: speed limit must be positive, got {}", input.speed_limit_mps);
   const double max_target_speed = kSpeedFractions.back() * input.speed_limit_mps;
+  // Red lights the ego stands fully inside are PDM-Closed's initial collisions: its leader search
+  // skips them (§9); they stay in the forecast, where v2's TLC sees them as NAVSIM's scorer does.
+  const Geometry footprint = Geometry::from_box(ego_vehicle::footprint(SE2(input.ego.x, input.ego.y, input.ego.heading)));
+  std::set<std::string> collided_lights;
+  for (const OccupancyMap::RedLight& light : input.red_lights)
+    if (Geometry::polygon(light.polygon).contains(footprint))
+      collided_lights.insert("red_light_" + std::to_string(light.lane_connector_id));
   std::vector<std::vector<EgoState>> proposals;
   for (double offset : kLateralOffsets) {
     const DiscretePath path = offset == 0 ? centerline : centerline.parallel(offset);
@@ -233,7 +278,7 @@ std::vector<std::vector<EgoState>> pdm_closed_proposals(const PdmClosedInput& in
     const Corridor corridor = driving_corridor(path, start, max_target_speed);
     for (double fraction : kSpeedFractions)
       proposals.push_back(
-          idm_proposal(path, fraction * input.speed_limit_mps, corridor, start, input.ego, forecast));
+          idm_proposal(path, fraction * input.speed_limit_mps, corridor, start, input.ego, forecast, collided_lights));
   }
   return proposals;
 }
@@ -246,23 +291,11 @@ std::vector<EgoState> pdm_closed_trajectory(const PdmClosedInput& input, const M
     references.emplace_back(p.begin(), p.begin() + kNumSimulationStates);
   std::vector<std::vector<EgoState>> simulated = simulate_trajectories(input.ego, references);
 
-  std::vector<PdmEvaluation> evaluated;
-  double best_progress = 0;  // EP normalises by the best masked progress among the proposals (§9, §5 EP)
-  for (const std::vector<EgoState>& states : simulated) {
-    evaluated.push_back(evaluate_pdm(states, forecast_cache));
-    best_progress = std::max(best_progress, evaluated.back().masked_progress());
-  }
-  size_t best = 0;
-  double best_score = -1;
-  for (size_t i = 0; i < proposals.size(); ++i) {
-    PdmSubScores& s = evaluated[i].sub;
-    s.ego_progress = ego_progress_score(evaluated[i].masked_progress(), best_progress, s.no_collision * s.drivable_area);
-    double score = pdm_score(s);
-    if (score > best_score) {  // strict: the first proposal wins ties
-      best_score = score;
-      best = i;
-    }
-  }
+  const std::vector<double> scores = forecast_cache.version == NavsimVersion::v2
+                                         ? epdms_proposal_scores(simulated, forecast_cache)
+                                         : pdms_proposal_scores(simulated, forecast_cache);
+  // The arg-max, the first proposal on ties.
+  const size_t best = size_t(std::max_element(scores.begin(), scores.end()) - scores.begin());
   return proposals[best];
 }
 

@@ -33,8 +33,9 @@ PdmClosedInput pdm_closed_input(const Scene& scene, const MetricCache& cache);
 // PDM-Closed's own forecast (§9): objects within 100 m of the ego box centre (at most 50 vehicles,
 // 25 pedestrians, 10 bicycles, 50 static objects, nearest first), agents at constant speed along
 // their heading, a map every 0.2 s serving two 0.1 s indices, red lights always present: 51 steps.
-// Objects overlapping the initial footprint, and red lights the ego is fully inside, are left out:
-// they are PDM-Closed's initial-collision list, ignored by its leader search and its scorer alike.
+// Objects overlapping the initial footprint are left out: they are PDM-Closed's initial-collision
+// list, which its leader search and its NC and TTC ignore alike. Red lights the ego is fully
+// inside are on that list too but stay: the leader search skips them, v2's TLC does not.
 Observation pdm_closed_forecast(const PdmClosedInput& input);
 
 // The 15 proposals' unsimulated states (x, y, heading; velocities zero), 51 each, in NAVSIM's
@@ -45,8 +46,9 @@ std::vector<std::vector<EgoState>> pdm_closed_proposals(const PdmClosedInput& in
 
 // The selected proposal (51 states). `forecast_cache` is the scene's metric cache with its
 // observation replaced by pdm_closed_forecast(input): the proposals' first 41 states are simulated
-// (§3.4–3.5) and scored with the v1.1 sub-metrics against it, EP normalised among the proposals;
-// the arg-max (first on ties) wins. Throws Error if the centerline has fewer than 2 points.
+// (§3.4–3.5) and scored against it by the cache version's scorer (v1.1's PDM score, or v2's
+// pdm_score without history), EP normalised among the proposals; the arg-max (first on ties)
+// wins. Throws Error if the centerline has fewer than 2 points.
 std::vector<EgoState> pdm_closed_trajectory(const PdmClosedInput& input, const MetricCache& forecast_cache);
 
 // Fills cache.reference_trajectory for `scene` (the cache must be build_metric_cache(scene, ...)).

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -117,11 +118,32 @@ TEST(PdmClosedForecast, ConstantVelocityEvery200Ms) {
   EXPECT_NEAR(forecast.steps[50].objects()[1].box.center.x, 55, 1e-9);
 }
 
-TEST(PdmClosedForecast, RedLightIgnoredOnlyWhenTheEgoIsFullyInside) {
+TEST(PdmClosed, ARedLightTheEgoIsFullyInsideIsNoLeader) {
+  // The footprint (x −1.127 … 4.049, y −3.15 … −0.85) lies inside x −10 … 10, y −4 … 0: the light
+  // is on PDM-Closed's initial-collision list. It stays in the forecast (v2's TLC sees it) but the
+  // leader search skips it: the ego drives on as on the empty road.
   PdmClosedInput inside = road_input({}, {{1, rectangle(-10, -4, 10, 0)}});
-  EXPECT_EQ(pdm_closed_forecast(inside).steps[0].red_lights().size(), 0u);
-  PdmClosedInput partly = road_input({}, {{1, rectangle(2, -4, 10, 0)}});
-  EXPECT_EQ(pdm_closed_forecast(partly).steps[0].red_lights().size(), 1u);
+  EXPECT_EQ(pdm_closed_forecast(inside).steps[0].red_lights().size(), 1u);
+  EXPECT_GT(speed_between(plan(inside), 49), 12.5);
+  // Only partly inside (the light spans x 2 … 40): a leader at distance 0 whose centroid (x = 21)
+  // stays ahead of the rear axle, which stops within 10² / (2 · 3) = 16.7 m at −3 m/s².
+  PdmClosedInput partly = road_input({}, {{1, rectangle(2, -4, 40, 0)}});
+  EXPECT_LT(speed_between(plan(partly), 49), 0.5);
+}
+
+TEST(PdmClosed, AV2CacheSelectsWithTheV2Scorer) {
+  // The ego fully inside a red light: v2's TLC is 0 for all 15 proposals, so every pdm_score is 0
+  // and the first proposal (centerline, 0.2 × 15 = 3 m/s target) wins the tie; v1 ignores red
+  // lights and picks the fastest (1.0 policy, above 12 m/s at the end, as on the empty road).
+  PdmClosedInput input = road_input({}, {{1, rectangle(-10, -4, 10, 0)}});
+  MetricCache cache = road_cache({}, {}, NavsimVersion::v2);
+  cache.centerline = DiscretePath(discrete_states(Polyline({{-100, -2}, {200, -2}})));
+  cache.observation = pdm_closed_forecast(input);
+  const std::vector<EgoState> v2 = pdm_closed_trajectory(input, cache);
+  const std::vector<EgoState> first = pdm_closed_proposals(input, cache.centerline, cache.observation)[0];
+  for (size_t i = 0; i < v2.size(); ++i) EXPECT_EQ(v2[i].x, first[i].x) << i;
+  EXPECT_LT(speed_between(v2, 49), 3.5);
+  EXPECT_GT(speed_between(plan(input), 49), 12.5);
 }
 
 TEST(PdmClosed, RejectsAMissingCenterline) {
@@ -175,16 +197,21 @@ TEST(PdmClosed, ReferenceOfGeneratedScenes) {
     ASSERT_EQ(cache.observation.steps.size(), 51u);
     EXPECT_EQ(cache.observation.steps[0].objects().size(), ground_truth_objects);
 
-    // PDM-Closed scores against its own forecast, so a v2 cache (41 steps, red lights, initial
-    // overlaps removed) gets the very same reference: the evaluator builds it once per scene.
+    // PDM-Closed plans against its own forecast, so a v2 cache (41 steps, red lights, initial
+    // overlaps removed) has the same 15 proposals; its v2 scorer picks one of them.
     MetricCache v2 = build_metric_cache(scene, NavsimVersion::v2);
     add_pdm_closed_reference(scene, v2);
-    ASSERT_EQ(v2.reference_trajectory.size(), ref.size());
-    for (size_t i = 0; i < ref.size(); ++i) {
-      EXPECT_EQ(v2.reference_trajectory[i].x, ref[i].x) << i;
-      EXPECT_EQ(v2.reference_trajectory[i].y, ref[i].y) << i;
-      EXPECT_EQ(v2.reference_trajectory[i].heading, ref[i].heading) << i;
-    }
+    const PdmClosedInput input = pdm_closed_input(scene, cache);
+    const auto proposals = pdm_closed_proposals(input, cache.centerline, pdm_closed_forecast(input));
+    auto is_a_proposal = [&](const std::vector<EgoState>& chosen) {
+      return std::any_of(proposals.begin(), proposals.end(), [&](const std::vector<EgoState>& p) {
+        return std::equal(p.begin(), p.end(), chosen.begin(), chosen.end(), [](const EgoState& a, const EgoState& b) {
+          return a.x == b.x && a.y == b.y && a.heading == b.heading;
+        });
+      });
+    };
+    EXPECT_TRUE(is_a_proposal(ref));
+    EXPECT_TRUE(is_a_proposal(v2.reference_trajectory));
   }
 }
 
