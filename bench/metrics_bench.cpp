@@ -1,7 +1,8 @@
-// Scorer throughput (issue 4: ≥ 100× NAVSIM's tens of ms per trajectory on one core, near-linear
-// over cores): metric cache build per scene, and trajectories scored per second in PDMS (v1.1)
-// and EPDMS (v2) in batches of 8 (the RL stage's reward) and 64 trajectories of one scene, 1 and 2
-// threads, and the memory a cached scene holds.
+// Scorer throughput: metric cache build per scene, and trajectories scored per second in PDMS
+// (v1.1) and EPDMS (v2) — one trajectory per scene (NAVSIM's workload: each `pdm_score` call
+// simulates and scores the agent's trajectory with PDM-Closed's), batches of 8 (the RL stage's
+// reward) and 64 trajectories of one scene, 1 and 2 threads — where the time goes (simulation:
+// resampling, LQR, bicycle; the rest is geometry and metrics), and the memory a cached scene holds.
 // Run: cmake --build build --target bench_metrics && build/bench_metrics
 // CPU times are the whole process's (all threads), so they stay meaningful on a loaded machine.
 #include <benchmark/benchmark.h>
@@ -75,7 +76,7 @@ void BM_ScorePdms(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * int64_t(batch.size()));  // trajectories/s
 }
 // {batch size, threads}.
-BENCHMARK(BM_ScorePdms)->ArgsProduct({{8, 64}, {1, 2}})->MeasureProcessCPUTime()->UseRealTime()
+BENCHMARK(BM_ScorePdms)->ArgsProduct({{1, 8, 64}, {1, 2}})->MeasureProcessCPUTime()->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 
 void BM_ScoreEpdms(benchmark::State& state) {
@@ -84,8 +85,19 @@ void BM_ScoreEpdms(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(score_proposals_epdms(cache, batch, int(state.range(1))));
   state.SetItemsProcessed(state.iterations() * int64_t(batch.size()));
 }
-BENCHMARK(BM_ScoreEpdms)->ArgsProduct({{8, 64}, {1, 2}})->MeasureProcessCPUTime()->UseRealTime()
+BENCHMARK(BM_ScoreEpdms)->ArgsProduct({{1, 8, 64}, {1, 2}})->MeasureProcessCPUTime()->UseRealTime()
     ->Unit(benchmark::kMillisecond);
+
+// The simulation part of NAVSIM's workload alone: the agent's trajectory and PDM-Closed's reference
+// resampled, tracked and integrated (§3), nothing scored.
+void BM_SimulatePair(benchmark::State& state) {
+  static const MetricCache cache = cache_with_reference(NavsimVersion::v1);
+  const std::vector<Trajectory> batch = proposals(1);
+  for (auto _ : state)
+    simulate_proposals(cache, batch, 1, [](size_t, std::vector<EgoState> s) { benchmark::DoNotOptimize(s); });
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_SimulatePair)->MeasureProcessCPUTime()->UseRealTime()->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace sgdrive

@@ -22,131 +22,88 @@ constexpr double kStoppingVelocity = 0.2;
 constexpr double kStoppingGain = 0.5;
 
 constexpr int kN = LqrTracker::kNumSteps;
-using Matrix = std::array<std::array<double, kN>, kN>;
 using Vector = std::array<double, kN>;
 
-// Solves M z = b for the symmetric positive definite normal matrices of the two fits (Cholesky
-// M = LLᵀ). NAVSIM applies pinv(M); both M are non-singular — the speed fit's A has full column
-// rank (row pair k is the first to involve a_{k-1}) and the curvature fit adds a diagonal
-// penalty — so pinv(M) = M⁻¹ and the solve agrees with it to float noise. L is built transposed
-// in the upper triangle (u[k][i] = L[i][k]) so that the updates run along rows over independent
-// entries; each entry still takes its terms in ascending k, so the result is the same to the bit
-// as the textbook row-by-row loops.
-Vector solve_spd(Matrix u, Vector b) {
-  for (int j = 0; j < kN; ++j) {
-    for (int k = 0; k < j; ++k)
-      for (int i = j; i < kN; ++i) u[j][i] -= u[k][i] * u[k][j];
-    require(u[j][j] > 0, "LQR profile fit: reference trajectory gives a singular system");
-    u[j][j] = std::sqrt(u[j][j]);
-    for (int i = j + 1; i < kN; ++i) u[j][i] /= u[j][j];
+// The normal equations of both profile fits, written in the profile values x_0 … x_39 instead of
+// NAVSIM's unknowns (x_0 and the 39 derivatives, x_k = x_0 + dt·Σ_{j<k} ẋ_j): the map between the
+// two is invertible, so the minimiser is the same, and in x the data term is diagonal and the
+// derivative penalties are differences — a symmetric positive definite band of half-width 2,
+// solved by banded Cholesky in O(N) where NAVSIM forms a dense 40 × 40 pseudo-inverse. The
+// profiles agree with NAVSIM's to ~1e-12 (docs/experiments.md, "Scorer against NAVSIM's code").
+class BandedSystem {
+ public:
+  static constexpr int kBand = 2;
+  void add(int i, int j, double value) { band_[std::min(i, j)][std::abs(i - j)] += value; }
+  void add_rhs(int i, double value) { rhs_[i] += value; }
+  // λ·(Σ_k c_k x_k)² over consecutive unknowns starting at `first`.
+  template <size_t K>
+  void add_penalty(int first, const std::array<double, K>& c, double lambda) {
+    for (size_t a = 0; a < K; ++a)
+      for (size_t b = a; b < K; ++b) add(first + int(a), first + int(b), lambda * c[a] * c[b]);
   }
-  for (int k = 0; k < kN; ++k) {  // L y = b, column by column
-    b[k] /= u[k][k];
-    for (int i = k + 1; i < kN; ++i) b[i] -= u[k][i] * b[k];
-  }
-  for (int i = kN - 1; i >= 0; --i) {  // Lᵀ z = y
-    for (int k = i + 1; k < kN; ++k) b[i] -= u[i][k] * b[k];
-    b[i] /= u[i][i];
-  }
-  return b;
-}
 
-// The design matrix of both fits (§3.4) is an integrator: row r = c_r·(dt, dt², …, dt², 0, …, 0),
-// dt² in columns 1..last_r (v_k = v0 + dt·Σ_{j<k} a_j, scaled by c_r).
-struct IntegratorRows {
-  std::vector<double> scale;  // c_r
-  std::vector<int> last;      // last_r, non-decreasing
+  Vector solve() const {
+    std::array<std::array<double, kBand + 1>, kN> l{};  // l[i][d] = L[i][i − d]
+    for (int i = 0; i < kN; ++i)
+      for (int d = std::min(i, kBand); d >= 0; --d) {
+        const int j = i - d;
+        double sum = band_[j][d];
+        for (int k = std::max(0, i - kBand); k < j; ++k) sum -= l[i][i - k] * l[j][j - k];
+        if (d > 0) {
+          l[i][d] = sum / l[j][0];
+        } else {
+          require(sum > 0, "LQR profile fit: reference trajectory gives a singular system");
+          l[i][0] = std::sqrt(sum);
+        }
+      }
+    Vector x = rhs_;
+    for (int i = 0; i < kN; ++i) {  // L y = b
+      for (int k = std::max(0, i - kBand); k < i; ++k) x[i] -= l[i][i - k] * x[k];
+      x[i] /= l[i][0];
+    }
+    for (int i = kN - 1; i >= 0; --i) {  // Lᵀ x = y
+      for (int k = i + 1; k <= std::min(kN - 1, i + kBand); ++k) x[i] -= l[k][k - i] * x[k];
+      x[i] /= l[i][0];
+    }
+    return x;
+  }
+
+ private:
+  std::array<std::array<double, kBand + 1>, kN> band_{};  // band_[i][d] = M[i][i + d]
+  Vector rhs_{};
 };
 
-// Least squares ‖A z − y‖² + zᵀ P z through the normal equations (AᵀA + P) z = Aᵀy. Entry (i, j)
-// of AᵀA sums only the rows with last_r ≥ max(i, j), and all entries of one column j without a
-// penalty share that sum: O(N·rows) instead of O(N²·rows) rank-one updates. Each entry adds the
-// same products in the same (row) order as those updates would, so the fit is the same to the bit.
-Vector regularised_least_squares(const IntegratorRows& rows, const std::vector<double>& y, const Matrix& penalty) {
-  const size_t n = rows.scale.size();
-  std::vector<double> first(n), later(n);  // a_r[0] and a_r[j] for 1 ≤ j ≤ last_r
-  for (size_t r = 0; r < n; ++r) {
-    first[r] = rows.scale[r] * kDt;
-    later[r] = rows.scale[r] * (kDt * kDt);
-  }
-  auto column = [&](int j) -> const std::vector<double>& { return j == 0 ? first : later; };
-  // Σ_r a_r[i]·a_r[j] (i ≤ j) added to `start` row by row over the rows with last_r ≥ j (the
-  // others add zeros); y in place of column i gives (Aᵀy)_j.
-  auto sum = [&](const std::vector<double>& left, int j, double start) {
-    const std::vector<double>& right = column(j);
-    for (size_t r = std::lower_bound(rows.last.begin(), rows.last.end(), j) - rows.last.begin(); r < n; ++r)
-      start += left[r] * right[r];
-    return start;
-  };
-  Matrix m{};
-  Vector rhs{};
-  for (int j = 0; j < kN; ++j) {
-    rhs[j] = sum(y, j, 0.0);
-    const double with_first = sum(first, j, 0.0), with_later = sum(later, j, 0.0);
-    for (int i = 0; i <= j; ++i) {
-      const std::vector<double>& left = column(i);
-      if (penalty[i][j] != 0) m[i][j] = sum(left, j, penalty[i][j]);
-      else m[i][j] = i == 0 ? with_first : with_later;
-      m[j][i] = m[i][j];
-    }
-  }
-  return solve_spd(m, rhs);
-}
-
-// v0 (or κ0) followed by its 39 derivatives -> the 40-value profile: x_k = x_0 + dt·Σ_{j<k} ẋ_j.
-Vector integrate_profile(const Vector& z) {
-  Vector profile{};
-  profile[0] = z[0];
-  double sum = 0;
-  for (int k = 1; k < kN; ++k) {
-    sum += z[k];  // numpy cumsum of the derivatives, then scaled by dt
-    profile[k] = z[0] + sum * kDt;
-  }
-  return profile;
-}
-
-// NAVSIM's jerk penalty λ·RᵀR (§3.4). R = [0 | D] with D from `_make_banded_difference_matrix(38)`,
-// which writes +1 above the diagonal and then −1 over the first 38 columns, erasing every +1 but
-// the last row's: D[i][i] = −1 (i < 38), D[37][38] = +1. On the unknowns z = (v0, a_0 … a_38) that
-// is λ on the diagonal of z_1 … z_39 and −λ between z_38 and z_39 — a penalty on the accelerations
-// themselves, with one true difference at the end. NAVSIM scores with it, so the tracker does too.
-Matrix jerk_penalty() {
-  Matrix penalty{};
-  for (int j = 1; j < kN; ++j) penalty[j][j] = kJerkPenalty;
-  penalty[kN - 2][kN - 1] = penalty[kN - 1][kN - 2] = -kJerkPenalty;
-  return penalty;
-}
-
-// Speed fit (§3.4): d_k ≈ dt·v_k·(cos h_k, sin h_k), rows interleaved x, y, with NAVSIM's "jerk"
-// penalty λ‖R z‖².
+// Speed fit (§3.4): d_k ≈ dt·v_k·(cos h_k, sin h_k) in least squares, plus NAVSIM's "jerk"
+// penalty λ‖R z‖². R = [0 | D] with D from `_make_banded_difference_matrix(38)`, which writes +1
+// above the diagonal and then −1 over the first 38 columns, erasing every +1 but the last row's:
+// the penalty is λ(Σ_{j ≤ 36} a_j² + (a_38 − a_37)²) — the accelerations' size, with one true
+// difference at the end — not nuPlan's intended Σ (a_{j+1} − a_j)². NAVSIM scores with it, so the
+// tracker does too. In the speeds, a_j = (v_{j+1} − v_j)/dt.
 Vector fit_velocity(const std::vector<EgoState>& p) {
-  std::vector<double> y(2 * kN);
+  BandedSystem system;
   for (int k = 0; k < kN; ++k) {
-    y[2 * k] = p[k + 1].x - p[k].x;
-    y[2 * k + 1] = p[k + 1].y - p[k].y;
+    const double c = std::cos(p[k].heading), s = std::sin(p[k].heading);
+    system.add(k, k, kDt * kDt * (c * c + s * s));
+    system.add_rhs(k, kDt * (c * (p[k + 1].x - p[k].x) + s * (p[k + 1].y - p[k].y)));
   }
-  IntegratorRows rows;
-  for (int r = 0; r < 2 * kN; ++r) {
-    const int k = r / 2;
-    rows.scale.push_back(r % 2 == 0 ? std::cos(p[k].heading) : std::sin(p[k].heading));
-    rows.last.push_back(k);
-  }
-  return integrate_profile(regularised_least_squares(rows, y, jerk_penalty()));
+  const double lambda = kJerkPenalty / (kDt * kDt);
+  for (int j = 0; j + 3 < kN; ++j) system.add_penalty(j, std::array<double, 2>{-1, 1}, lambda);  // a_0 … a_36
+  system.add_penalty(kN - 3, std::array<double, 3>{1, -2, 1}, lambda);                          // a_38 − a_37
+  return system.solve();
 }
 
-// Curvature fit (§3.4): Δh_k ≈ dt·v_k·κ_k; penalties 1e-10 on κ0, 1e-2 on each curvature rate.
+// Curvature fit (§3.4): Δh_k ≈ dt·v_k·κ_k; penalties 1e-10 on κ_0 and 1e-2 on each curvature
+// rate κ̇_j = (κ_{j+1} − κ_j)/dt.
 Vector fit_curvature(const std::vector<EgoState>& p, const Vector& velocity) {
-  std::vector<double> y(kN);
-  for (int k = 0; k < kN; ++k) y[k] = principal_value(p[k + 1].heading - p[k].heading);
-  IntegratorRows rows;
+  BandedSystem system;
   for (int k = 0; k < kN; ++k) {
-    rows.scale.push_back(velocity[k]);
-    rows.last.push_back(k);
+    system.add(k, k, kDt * kDt * velocity[k] * velocity[k]);
+    system.add_rhs(k, kDt * velocity[k] * principal_value(p[k + 1].heading - p[k].heading));
   }
-  Matrix penalty{};
-  penalty[0][0] = kInitialCurvaturePenalty;
-  for (int j = 1; j < kN; ++j) penalty[j][j] = kCurvatureRatePenalty;
-  return integrate_profile(regularised_least_squares(rows, y, penalty));
+  system.add(0, 0, kInitialCurvaturePenalty);
+  for (int j = 0; j + 1 < kN; ++j)
+    system.add_penalty(j, std::array<double, 2>{-1, 1}, kCurvatureRatePenalty / (kDt * kDt));
+  return system.solve();
 }
 
 // Lateral model (e, ψ, δ) composed over the horizon (§3.4 step 3), one-step LQR on its result.

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <optional>
 #include <set>
 #include <string>
 
@@ -62,69 +63,77 @@ double idm_acceleration(double v, double x, double target_speed, const Leader& l
   return std::clamp(acc, -kIdmDecel, kIdmAccel);
 }
 
-// The forecast entries that may touch the corridor around `line`, ascending. Every point of the
-// buffer lies within half the ego width·√2 of the line (square caps), so an entry whose bounds
-// stay off every segment's box grown by that much (and a centimetre for GEOS's rounding) cannot
-// intersect it. Buffering and intersecting the corridor dominate PDM-Closed's time, and most
-// searches have nothing near.
-std::vector<size_t> corridor_candidates(const std::vector<Vec2>& line, const OccupancyMap& map) {
-  const double reach = ego_vehicle::kWidth / 2 * std::sqrt(2.0) + 0.01;
-  std::vector<Bounds> segments;
-  for (size_t i = 0; i < line.size(); ++i) {
-    Bounds segment = bounds_of({line[i > 0 ? i - 1 : 0], line[i]});
-    segment.extend(Vec2(segment.min_x - reach, segment.min_y - reach));
-    segment.extend(Vec2(segment.max_x + reach, segment.max_y + reach));
-    segments.push_back(segment);
-  }
-  std::vector<size_t> candidates;
-  for (size_t i = 0; i < map.size(); ++i)
-    if (std::any_of(segments.begin(), segments.end(), [&](const Bounds& s) { return s.intersects(map.bounds(i)); }))
-      candidates.push_back(i);
-  return candidates;
-}
-
 // The driving corridor of one path (§9 "Leaders"): the path from the ego's starting progress to
 // the distance the fastest policy covers in 5 s, buffered by half the ego width with square caps.
-// PDM-Closed builds it once per path, at the start, for all 50 steps.
+// PDM-Closed builds it once per path, at the start, for all 50 steps. `reach` holds each corridor
+// segment's box grown by half the ego width·√2 (square caps) and a centimetre for GEOS's
+// rounding: a forecast entry whose bounds miss all of them cannot intersect the corridor, and
+// most have nothing near, so buffering and intersecting are skipped for them.
 struct Corridor {
-  std::vector<Vec2> line;
   Geometry shape;
+  std::vector<Bounds> reach;
 };
 
 Corridor driving_corridor(const DiscretePath& path, double start, double max_target_speed) {
+  const std::vector<Vec2> line = path.substring(start, start + max_target_speed * kSteps * kStepS);
   Corridor corridor;
-  corridor.line = path.substring(start, start + max_target_speed * kSteps * kStepS);
-  Geometry line = corridor.line.size() > 1 ? Geometry::linestring(corridor.line) : Geometry::point(corridor.line[0]);
-  corridor.shape = line.buffer(ego_vehicle::kWidth / 2, CapStyle::square);
+  corridor.shape = (line.size() > 1 ? Geometry::linestring(line) : Geometry::point(line[0]))
+                       .buffer(ego_vehicle::kWidth / 2, CapStyle::square);
+  const double grow = ego_vehicle::kWidth / 2 * std::sqrt(2.0) + 0.01;
+  for (size_t i = 0; i < line.size(); ++i) {
+    Bounds segment = bounds_of({line[i > 0 ? i - 1 : 0], line[i]});
+    segment.extend(Vec2(segment.min_x - grow, segment.min_y - grow));
+    segment.extend(Vec2(segment.max_x + grow, segment.max_y + grow));
+    corridor.reach.push_back(segment);
+  }
   return corridor;
 }
 
-// The nearest forecast entry ahead in the corridor (§9 "Leaders"), else the path's end.
-Leader find_leader(const DiscretePath& path, double progress, const SE2& pose, const Corridor& corridor,
-                   const OccupancyMap& map, const std::set<std::string>& collided_lights) {
-  const Leader none{path.length(), 0, ego_vehicle::kHalfLength};
-  const std::vector<size_t> candidates = corridor_candidates(corridor.line, map);
-  if (candidates.empty()) return none;
-  Geometry footprint = Geometry::from_box(ego_vehicle::footprint(pose));
-  bool found = false;
-  Leader best;
-  double best_distance = 0;
-  for (size_t i : candidates) {
+// A forecast entry in the corridor at one step, with the progress of its centroid on the path.
+struct CorridorEntry {
+  size_t index;
+  double progress;
+};
+
+// The entries of one forecast step that intersect the corridor, in map order, except the red
+// lights on the initial-collision list. NAVSIM finds them once per path and step and shares them
+// among the path's five policies; so does this.
+std::vector<CorridorEntry> corridor_entries(const DiscretePath& path, const Corridor& corridor,
+                                            const OccupancyMap& map, const std::set<std::string>& collided_lights) {
+  std::vector<CorridorEntry> entries;
+  for (size_t i = 0; i < map.size(); ++i) {
     if (map.is_red_light(i) && collided_lights.count(map.token(i))) continue;
+    const Bounds& box = map.bounds(i);
+    if (std::none_of(corridor.reach.begin(), corridor.reach.end(), [&](const Bounds& r) { return r.intersects(box); }))
+      continue;
     if (!map.polygon(i).intersects(corridor.shape)) continue;
-    if (path.line().project(map.polygon(i).centroid()).s <= progress) continue;
-    double distance = footprint.distance(map.polygon(i));
+    entries.push_back({i, path.line().project(map.polygon(i).centroid()).s});
+  }
+  return entries;
+}
+
+// The nearest corridor entry ahead of `progress` (§9 "Leaders"), else the path's end.
+Leader find_leader(const DiscretePath& path, double progress, const SE2& pose,
+                   const std::vector<CorridorEntry>& entries, const OccupancyMap& map) {
+  bool found = false;
+  Leader best{path.length(), 0, ego_vehicle::kHalfLength};
+  double best_distance = 0;
+  std::optional<Geometry> footprint;  // built only when something is ahead
+  for (const CorridorEntry& entry : entries) {
+    if (entry.progress <= progress) continue;
+    if (!footprint) footprint = Geometry::from_box(ego_vehicle::footprint(pose));
+    const double distance = footprint->distance(map.polygon(entry.index));
     if (found && distance >= best_distance) continue;
     found = true;
     best_distance = distance;
     double speed = 0;  // static objects and red lights
-    if (!map.is_red_light(i) && is_dynamic(map.objects()[i].cls)) {
-      const WorldObject& o = map.objects()[i];
+    if (!map.is_red_light(entry.index) && is_dynamic(map.objects()[entry.index].cls)) {
+      const WorldObject& o = map.objects()[entry.index];
       speed = o.velocity.norm() * std::cos(wrap_angle(o.box.center.heading - pose.heading));
     }
     best = {progress + distance, speed, 0};
   }
-  return found ? best : none;
+  return best;
 }
 
 EgoState path_state(const DiscretePath& path, double x, int64_t time_us) {
@@ -137,10 +146,10 @@ EgoState path_state(const DiscretePath& path, double x, int64_t time_us) {
   return s;
 }
 
-// One IDM proposal: 51 unsimulated states along `path` (§9 "Proposals", "Leader search").
-std::vector<EgoState> idm_proposal(const DiscretePath& path, double target_speed, const Corridor& corridor,
-                                   double start, const EgoState& ego, const Observation& forecast,
-                                   const std::set<std::string>& collided_lights) {
+// One IDM proposal: 51 unsimulated states along `path` (§9 "Proposals", "Leader search");
+// `entries[step]` are the corridor's entries at the even steps.
+std::vector<EgoState> idm_proposal(const DiscretePath& path, double target_speed, double start, const EgoState& ego,
+                                   const std::vector<std::vector<CorridorEntry>>& entries, const Observation& forecast) {
   double x = start;
   double v = ego.vx;
   std::vector<EgoState> states{path_state(path, x, ego.time_us)};
@@ -148,7 +157,7 @@ std::vector<EgoState> idm_proposal(const DiscretePath& path, double target_speed
   for (int step = 1; step <= kSteps; ++step) {
     if (step % kLeaderUpdateEvery == 0) {
       const EgoState& prev = states.back();
-      leader = find_leader(path, x, SE2(prev.x, prev.y, prev.heading), corridor, forecast.steps[step], collided_lights);
+      leader = find_leader(path, x, SE2(prev.x, prev.y, prev.heading), entries[step], forecast.steps[step]);
     }
     double acc = idm_acceleration(v, x, target_speed, leader);
     x += kStepS * v;
@@ -276,9 +285,11 @@ std::vector<std::vector<EgoState>> pdm_closed_proposals(const PdmClosedInput& in
     const DiscretePath path = offset == 0 ? centerline : centerline.parallel(offset);
     const double start = path.line().project({input.ego.x, input.ego.y}).s;
     const Corridor corridor = driving_corridor(path, start, max_target_speed);
+    std::vector<std::vector<CorridorEntry>> entries(kSteps + 1);
+    for (int step = kLeaderUpdateEvery; step <= kSteps; step += kLeaderUpdateEvery)
+      entries[step] = corridor_entries(path, corridor, forecast.steps[step], collided_lights);
     for (double fraction : kSpeedFractions)
-      proposals.push_back(
-          idm_proposal(path, fraction * input.speed_limit_mps, corridor, start, input.ego, forecast, collided_lights));
+      proposals.push_back(idm_proposal(path, fraction * input.speed_limit_mps, start, input.ego, entries, forecast));
   }
   return proposals;
 }

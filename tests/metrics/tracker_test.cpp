@@ -216,7 +216,7 @@ TEST(Tracker, NavsimJerkPenaltyIsNotADifferenceMatrix) {
     }
 }
 
-TEST(Tracker, ProfilesEqualTheDenseNormalEquationsToTheBit) {
+TEST(Tracker, ProfilesEqualTheDenseNormalEquations) {
   // An S-bend with a speed change, at UTM-like coordinates.
   std::vector<EgoState> reference;
   for (int k = 0; k <= 40; ++k) {
@@ -255,9 +255,11 @@ TEST(Tracker, ProfilesEqualTheDenseNormalEquationsToTheBit) {
   rates[0][0] = 1e-10;
   for (int j = 1; j < kN; ++j) rates[j][j] = 1e-2;
   const std::vector<double> curvature = dense::profile(speeds, steps, heading_steps, rates);
+  // The tracker solves the same least squares in the profile values (a band, not a dense
+  // matrix): the same minimiser up to rounding.
   for (int k = 0; k < kN; ++k) {
-    EXPECT_EQ(tracker.velocity_profile()[k], velocity[k]) << k;
-    EXPECT_EQ(tracker.curvature_profile()[k], curvature[k]) << k;
+    EXPECT_NEAR(tracker.velocity_profile()[k], velocity[k], 1e-9) << k;
+    EXPECT_NEAR(tracker.curvature_profile()[k], curvature[k], 1e-9) << k;
   }
   // Not a degenerate fit: |d/dt (x, y)| = |(8, 3)| ≈ 8.5 m/s at the start, mostly along the heading.
   EXPECT_GT(tracker.velocity_profile()[0], 7.5);
