@@ -145,3 +145,8 @@ if(benchmark_FOUND)
   add_executable(bench_metrics EXCLUDE_FROM_ALL ${CMAKE_SOURCE_DIR}/bench/metrics_bench.cpp)
   target_link_libraries(bench_metrics PRIVATE sgdrive_metrics sgdrive_world benchmark::benchmark)
 endif()
+
+# The cross-check against NAVSIM's own Python (tools/navsim_check/README.md): built on request only,
+# `cmake --build build --target navsim_check`.
+add_executable(navsim_check EXCLUDE_FROM_ALL ${CMAKE_SOURCE_DIR}/tools/navsim_check/driver.cpp)
+target_link_libraries(navsim_check PRIVATE sgdrive_metrics sgdrive_world)
