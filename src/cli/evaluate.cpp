@@ -96,9 +96,11 @@ std::vector<SceneRow> evaluate_scene(const Dataset& data, const std::string& tok
     for (SceneRow& row : rows) row.error = e.what();
     return rows;
   }
+  std::optional<PdmClosedRun> pdm_closed;  // the same for both metrics: planned once
   for (size_t m = 0; m < rows.size(); ++m) try {
       MetricCache cache = build_metric_cache(*scene, epdms[m] ? NavsimVersion::v2 : NavsimVersion::v1);
-      add_pdm_closed_reference(*scene, cache);  // the metric cache holds PDM-Closed's trajectory (§8)
+      if (!pdm_closed) pdm_closed = run_pdm_closed(*scene, cache);
+      add_pdm_closed_reference(*pdm_closed, cache);  // the metric cache holds PDM-Closed's trajectory (§8)
       score_scene(*scene, cache, plan ? *plan : plan_scene(agent, *scene, cache), epdms[m], rows[m]);
     } catch (const Error& e) {
       rows[m].error = e.what();

@@ -294,33 +294,52 @@ std::vector<std::vector<EgoState>> pdm_closed_proposals(const PdmClosedInput& in
   return proposals;
 }
 
-std::vector<EgoState> pdm_closed_trajectory(const PdmClosedInput& input, const MetricCache& forecast_cache) {
-  std::vector<std::vector<EgoState>> proposals =
-      pdm_closed_proposals(input, forecast_cache.centerline, forecast_cache.observation);
+PdmClosedProposals simulated_pdm_closed_proposals(const PdmClosedInput& input, const DiscretePath& centerline,
+                                                  const Observation& forecast) {
+  PdmClosedProposals p;
+  p.states = pdm_closed_proposals(input, centerline, forecast);
   std::vector<std::vector<EgoState>> references;
-  for (const std::vector<EgoState>& p : proposals)
-    references.emplace_back(p.begin(), p.begin() + kNumSimulationStates);
-  std::vector<std::vector<EgoState>> simulated = simulate_trajectories(input.ego, references);
+  for (const std::vector<EgoState>& states : p.states)
+    references.emplace_back(states.begin(), states.begin() + kNumSimulationStates);
+  p.simulated = simulate_trajectories(input.ego, references);
+  return p;
+}
 
+std::vector<EgoState> select_pdm_closed_proposal(const PdmClosedProposals& proposals,
+                                                 const MetricCache& forecast_cache) {
   const std::vector<double> scores = forecast_cache.version == NavsimVersion::v2
-                                         ? epdms_proposal_scores(simulated, forecast_cache)
-                                         : pdms_proposal_scores(simulated, forecast_cache);
+                                         ? epdms_proposal_scores(proposals.simulated, forecast_cache)
+                                         : pdms_proposal_scores(proposals.simulated, forecast_cache);
   // The arg-max, the first proposal on ties.
-  const size_t best = size_t(std::max_element(scores.begin(), scores.end()) - scores.begin());
-  return proposals[best];
+  return proposals.states[size_t(std::max_element(scores.begin(), scores.end()) - scores.begin())];
+}
+
+std::vector<EgoState> pdm_closed_trajectory(const PdmClosedInput& input, const MetricCache& forecast_cache) {
+  return select_pdm_closed_proposal(
+      simulated_pdm_closed_proposals(input, forecast_cache.centerline, forecast_cache.observation), forecast_cache);
+}
+
+PdmClosedRun run_pdm_closed(const Scene& scene, const MetricCache& cache) {
+  PdmClosedRun run{pdm_closed_input(scene, cache), {}, {}};
+  run.forecast = pdm_closed_forecast(run.input);
+  run.proposals = simulated_pdm_closed_proposals(run.input, cache.centerline, run.forecast);
+  return run;
+}
+
+void add_pdm_closed_reference(PdmClosedRun& run, MetricCache& cache) {
+  std::swap(cache.observation, run.forecast);
+  try {
+    cache.reference_trajectory = select_pdm_closed_proposal(run.proposals, cache);
+  } catch (...) {
+    std::swap(cache.observation, run.forecast);
+    throw;
+  }
+  std::swap(cache.observation, run.forecast);
 }
 
 void add_pdm_closed_reference(const Scene& scene, MetricCache& cache) {
-  PdmClosedInput input = pdm_closed_input(scene, cache);
-  Observation forecast = pdm_closed_forecast(input);
-  std::swap(cache.observation, forecast);
-  try {
-    cache.reference_trajectory = pdm_closed_trajectory(input, cache);
-  } catch (...) {
-    std::swap(cache.observation, forecast);
-    throw;
-  }
-  std::swap(cache.observation, forecast);
+  PdmClosedRun run = run_pdm_closed(scene, cache);
+  add_pdm_closed_reference(run, cache);
 }
 
 }  // namespace sgdrive

@@ -44,15 +44,38 @@ Observation pdm_closed_forecast(const PdmClosedInput& input);
 std::vector<std::vector<EgoState>> pdm_closed_proposals(const PdmClosedInput& input, const DiscretePath& centerline,
                                                         const Observation& forecast);
 
-// The selected proposal (51 states). `forecast_cache` is the scene's metric cache with its
-// observation replaced by pdm_closed_forecast(input): the proposals' first 41 states are simulated
-// (§3.4–3.5) and scored against it by the cache version's scorer (v1.1's PDM score, or v2's
-// pdm_score without history), EP normalised among the proposals; the arg-max (first on ties)
-// wins. Throws Error if the centerline has fewer than 2 points.
+// The proposals with their first 41 states simulated (§3.4–3.5) from the ego state.
+struct PdmClosedProposals {
+  std::vector<std::vector<EgoState>> states;     // 15 × 51, as pdm_closed_proposals
+  std::vector<std::vector<EgoState>> simulated;  // 15 × 41
+};
+PdmClosedProposals simulated_pdm_closed_proposals(const PdmClosedInput& input, const DiscretePath& centerline,
+                                                  const Observation& forecast);
+
+// The selected proposal (51 states): scored against `forecast_cache` — the scene's metric cache
+// with its observation replaced by pdm_closed_forecast(input) — by the cache version's scorer
+// (v1.1's PDM score, or v2's pdm_score without history), EP normalised among the proposals; the
+// arg-max (first on ties) wins.
+std::vector<EgoState> select_pdm_closed_proposal(const PdmClosedProposals& proposals, const MetricCache& forecast_cache);
+
+// Both steps. Throws Error if the centerline has fewer than 2 points.
 std::vector<EgoState> pdm_closed_trajectory(const PdmClosedInput& input, const MetricCache& forecast_cache);
 
-// Fills cache.reference_trajectory for `scene` (the cache must be build_metric_cache(scene, ...)).
-// The observation is swapped for the forecast while scoring and restored afterwards.
+// One scene's PDM-Closed up to the selection. Input, forecast and proposals do not depend on the
+// metric version (PDM-Closed plans against its own forecast, not the ground truth), so the caches
+// of both versions share one run; only the selection is per cache.
+struct PdmClosedRun {
+  PdmClosedInput input;
+  Observation forecast;
+  PdmClosedProposals proposals;
+};
+PdmClosedRun run_pdm_closed(const Scene& scene, const MetricCache& cache);
+
+// Fills cache.reference_trajectory from the run (the forecast is swapped into the cache while
+// scoring, and back).
+void add_pdm_closed_reference(PdmClosedRun& run, MetricCache& cache);
+
+// Both, for one cache (the cache must be build_metric_cache(scene, ...)).
 void add_pdm_closed_reference(const Scene& scene, MetricCache& cache);
 
 }  // namespace sgdrive
