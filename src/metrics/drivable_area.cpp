@@ -26,22 +26,23 @@ void DrivableAreaMap::add(MapId id, DrivableLayer layer, const Ring& ring) {
   polygons_.push_back({id, layer, PreparedGeometry(std::move(geometry)), IndexedRing(ring)});
 }
 
+bool DrivableAreaMap::Polygon::contains(Vec2 p) const {
+  const RingLocation location = ring.locate(p);
+  return location == RingLocation::undecided ? geometry.contains_point(p) : location == RingLocation::interior;
+}
+
 std::vector<size_t> DrivableAreaMap::containing(Vec2 p) const {
   require(std::isfinite(p.x) && std::isfinite(p.y), "drivable area: query point ({}, {}) is not finite", p.x, p.y);
   std::vector<size_t> hits;
-  for (size_t i = 0; i < polygons_.size(); ++i) {
-    const Polygon& polygon = polygons_[i];
-    const RingLocation location = polygon.ring.locate(p);
-    const bool inside = location == RingLocation::undecided ? polygon.geometry.contains_point(p)
-                                                            : location == RingLocation::interior;
-    if (inside) hits.push_back(i);
-  }
+  for (size_t i = 0; i < polygons_.size(); ++i)
+    if (polygons_[i].contains(p)) hits.push_back(i);
   return hits;
 }
 
 bool DrivableAreaMap::in_layer(Vec2 p, DrivableLayer layer) const {
-  std::vector<size_t> hits = containing(p);
-  return std::any_of(hits.begin(), hits.end(), [&](size_t i) { return polygons_[i].layer == layer; });
+  require(std::isfinite(p.x) && std::isfinite(p.y), "drivable area: query point ({}, {}) is not finite", p.x, p.y);
+  return std::any_of(polygons_.begin(), polygons_.end(),
+                     [&](const Polygon& polygon) { return polygon.layer == layer && polygon.contains(p); });
 }
 
 bool RouteLaneIds::contains(MapId id, bool is_connector) const {

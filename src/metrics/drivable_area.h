@@ -20,7 +20,8 @@ class DrivableAreaMap {
     MapId id = kNoId;  // the map object's id: the polygon's token
     DrivableLayer layer = DrivableLayer::roadblock;
     PreparedGeometry geometry;
-    IndexedRing ring;  // the same shell, for the fast path of containing()
+    IndexedRing ring;  // the same shell, for the fast path of contains()
+    bool contains(Vec2 p) const;  // strict interior, GEOS's answer
   };
 
   DrivableAreaMap() = default;
