@@ -38,25 +38,37 @@ IndexedRing::IndexedRing(const Ring& ring) : ring_(ring) {
   if (!ring_.empty() && !(ring_.front() == ring_.back())) ring_.push_back(ring_.front());
   bounds_ = bounds_of(ring_);
   const size_t edges = ring_.size() > 1 ? ring_.size() - 1 : 0;
-  buckets_.resize(std::max<size_t>(1, edges));
-  bucket_height_ = (bounds_.max_y - bounds_.min_y) / double(buckets_.size());
+  const size_t buckets = std::max<size_t>(1, edges);
+  const double height = bounds_.max_y - bounds_.min_y;
+  buckets_per_metre_ = height > 0 ? double(buckets) / height : 0;
+  // Two passes over the edges: count per bucket, then fill — one flat array, not one per bucket.
+  std::vector<std::pair<size_t, size_t>> spans(edges);
+  bucket_start_.assign(buckets + 1, 0);
   for (size_t i = 0; i < edges; ++i) {
     const auto [low, high] = std::minmax(ring_[i].y, ring_[i + 1].y);
-    for (size_t b = bucket(low); b <= bucket(high); ++b) buckets_[b].push_back(uint32_t(i));
+    spans[i] = {bucket(low), bucket(high)};
+    for (size_t b = spans[i].first; b <= spans[i].second; ++b) ++bucket_start_[b + 1];
   }
+  for (size_t b = 0; b < buckets; ++b) bucket_start_[b + 1] += bucket_start_[b];
+  bucket_edges_.resize(bucket_start_.back());
+  std::vector<uint32_t> filled(bucket_start_.begin(), bucket_start_.end() - 1);
+  for (size_t i = 0; i < edges; ++i)
+    for (size_t b = spans[i].first; b <= spans[i].second; ++b) bucket_edges_[filled[b]++] = uint32_t(i);
 }
 
 // Monotone in y, so an edge is listed in the bucket of every y within its range.
 size_t IndexedRing::bucket(double y) const {
-  if (!(bucket_height_ > 0)) return 0;
-  const double b = std::floor((y - bounds_.min_y) / bucket_height_);
-  return size_t(std::clamp(b, 0.0, double(buckets_.size() - 1)));
+  if (!(buckets_per_metre_ > 0)) return 0;
+  const double b = std::floor((y - bounds_.min_y) * buckets_per_metre_);
+  return size_t(std::clamp(b, 0.0, double(bucket_start_.size() - 2)));
 }
 
 RingLocation IndexedRing::locate(Vec2 p) const {
   if (!bounds_.contains(p)) return RingLocation::exterior;
   int crossings = 0;
-  for (uint32_t i : buckets_[bucket(p.y)]) {
+  const size_t b = bucket(p.y);
+  for (uint32_t k = bucket_start_[b]; k < bucket_start_[b + 1]; ++k) {
+    const uint32_t i = bucket_edges_[k];
     const Vec2 a = ring_[i], b = ring_[i + 1];
     if (a.x < p.x && b.x < p.x) continue;  // the edge lies left of the ray
     if (p == b) return RingLocation::boundary;

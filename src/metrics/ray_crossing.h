@@ -31,8 +31,10 @@ class IndexedRing {
 
   Ring ring_;  // edge i runs from ring_[i] to ring_[i + 1]
   Bounds bounds_;
-  double bucket_height_ = 0;
-  std::vector<std::vector<uint32_t>> buckets_;  // edges whose y-range touches each bucket
+  double buckets_per_metre_ = 0;  // 0: a flat ring, one bucket
+  // The edges whose y-range touches bucket b: bucket_edges_[bucket_start_[b] … bucket_start_[b + 1]).
+  std::vector<uint32_t> bucket_start_;
+  std::vector<uint32_t> bucket_edges_;
 };
 
 }  // namespace sgdrive
