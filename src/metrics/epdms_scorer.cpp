@@ -54,7 +54,11 @@ double EpdmsEvaluation::masked_progress() const { return raw_progress * epdms_mu
 
 EpdmsEvaluation evaluate_epdms(const std::vector<EgoState>& states, const MetricCache& cache,
                                const std::vector<EgoState>& past) {
-  const PdmGeometry geometry = pdm_geometry(states, cache);
+  return evaluate_epdms(states, pdm_geometry(states, cache), cache, past);
+}
+
+EpdmsEvaluation evaluate_epdms(const std::vector<EgoState>& states, const PdmGeometry& geometry,
+                               const MetricCache& cache, const std::vector<EgoState>& past) {
   EpdmsEvaluation e;
   e.sub.no_collision = no_at_fault_collisions(states, geometry, cache);
   e.sub.drivable_area = drivable_area_compliance(geometry);

@@ -9,6 +9,7 @@
 
 #include "metrics/ego_state.h"
 #include "metrics/metric_cache.h"
+#include "metrics/pdm_geometry.h"
 #include "metrics/pdm_score.h"
 
 namespace sgdrive {
@@ -42,6 +43,9 @@ struct EpdmsEvaluation {
 };
 EpdmsEvaluation evaluate_epdms(const std::vector<EgoState>& simulated, const MetricCache& cache,
                                const std::vector<EgoState>& past);
+// The same with the states' geometry given.
+EpdmsEvaluation evaluate_epdms(const std::vector<EgoState>& simulated, const PdmGeometry& geometry,
+                               const MetricCache& cache, const std::vector<EgoState>& past);
 
 // Scores every agent trajectory of a v2 metric cache. As score_proposals (scorer.h): each agent
 // proposal is batched with PDM-Closed's reference only, so results do not depend on the others

@@ -169,11 +169,11 @@ std::vector<EgoState> idm_proposal(const DiscretePath& path, double target_speed
 
 // PDM-Closed's own scorer (§9): v1.1's PDM score of each proposal, EP normalised by the best
 // masked progress among the 15 (§5 EP).
-std::vector<double> pdms_proposal_scores(const std::vector<std::vector<EgoState>>& simulated, const MetricCache& cache) {
+std::vector<double> pdms_proposal_scores(const PdmClosedProposals& proposals, const MetricCache& cache) {
   std::vector<PdmEvaluation> evaluated;
   double best_progress = 0;
-  for (const std::vector<EgoState>& states : simulated) {
-    evaluated.push_back(evaluate_pdm(states, cache));
+  for (size_t i = 0; i < proposals.simulated.size(); ++i) {
+    evaluated.push_back(evaluate_pdm(proposals.simulated[i], proposals.geometry[i], cache));
     best_progress = std::max(best_progress, evaluated.back().masked_progress());
   }
   std::vector<double> scores;
@@ -187,12 +187,11 @@ std::vector<double> pdms_proposal_scores(const std::vector<std::vector<EgoState>
 
 // NAVSIM v2's planner scores with the v2 scorer's defaults (§6, §9): NC·DAC·DDC·TLC·(5 EP + 5 TTC +
 // 2 LK + 2 HC)/14, without a history (HC = 1), EP normalised among the 15.
-std::vector<double> epdms_proposal_scores(const std::vector<std::vector<EgoState>>& simulated,
-                                          const MetricCache& cache) {
+std::vector<double> epdms_proposal_scores(const PdmClosedProposals& proposals, const MetricCache& cache) {
   std::vector<EpdmsEvaluation> evaluated;
   double best_masked = 0;
-  for (const std::vector<EgoState>& states : simulated) {
-    evaluated.push_back(evaluate_epdms(states, cache, {}));
+  for (size_t i = 0; i < proposals.simulated.size(); ++i) {
+    evaluated.push_back(evaluate_epdms(proposals.simulated[i], proposals.geometry[i], cache, {}));
     best_masked = std::max(best_masked, evaluated.back().masked_progress());
   }
   std::vector<double> scores;
@@ -294,35 +293,36 @@ std::vector<std::vector<EgoState>> pdm_closed_proposals(const PdmClosedInput& in
   return proposals;
 }
 
-PdmClosedProposals simulated_pdm_closed_proposals(const PdmClosedInput& input, const DiscretePath& centerline,
-                                                  const Observation& forecast) {
+PdmClosedProposals simulated_pdm_closed_proposals(const PdmClosedInput& input, const Observation& forecast,
+                                                  const MetricCache& cache) {
   PdmClosedProposals p;
-  p.states = pdm_closed_proposals(input, centerline, forecast);
+  p.states = pdm_closed_proposals(input, cache.centerline, forecast);
   std::vector<std::vector<EgoState>> references;
   for (const std::vector<EgoState>& states : p.states)
     references.emplace_back(states.begin(), states.begin() + kNumSimulationStates);
   p.simulated = simulate_trajectories(input.ego, references);
+  for (const std::vector<EgoState>& states : p.simulated) p.geometry.push_back(pdm_geometry(states, cache));
   return p;
 }
 
 std::vector<EgoState> select_pdm_closed_proposal(const PdmClosedProposals& proposals,
                                                  const MetricCache& forecast_cache) {
   const std::vector<double> scores = forecast_cache.version == NavsimVersion::v2
-                                         ? epdms_proposal_scores(proposals.simulated, forecast_cache)
-                                         : pdms_proposal_scores(proposals.simulated, forecast_cache);
+                                         ? epdms_proposal_scores(proposals, forecast_cache)
+                                         : pdms_proposal_scores(proposals, forecast_cache);
   // The arg-max, the first proposal on ties.
   return proposals.states[size_t(std::max_element(scores.begin(), scores.end()) - scores.begin())];
 }
 
 std::vector<EgoState> pdm_closed_trajectory(const PdmClosedInput& input, const MetricCache& forecast_cache) {
   return select_pdm_closed_proposal(
-      simulated_pdm_closed_proposals(input, forecast_cache.centerline, forecast_cache.observation), forecast_cache);
+      simulated_pdm_closed_proposals(input, forecast_cache.observation, forecast_cache), forecast_cache);
 }
 
 PdmClosedRun run_pdm_closed(const Scene& scene, const MetricCache& cache) {
   PdmClosedRun run{pdm_closed_input(scene, cache), {}, {}};
   run.forecast = pdm_closed_forecast(run.input);
-  run.proposals = simulated_pdm_closed_proposals(run.input, cache.centerline, run.forecast);
+  run.proposals = simulated_pdm_closed_proposals(run.input, run.forecast, cache);
   return run;
 }
 

@@ -9,6 +9,7 @@
 #include "metrics/ego_state.h"
 #include "metrics/metric_cache.h"
 #include "metrics/observation.h"
+#include "metrics/pdm_geometry.h"
 #include "scene/scene.h"
 
 namespace sgdrive {
@@ -44,13 +45,15 @@ Observation pdm_closed_forecast(const PdmClosedInput& input);
 std::vector<std::vector<EgoState>> pdm_closed_proposals(const PdmClosedInput& input, const DiscretePath& centerline,
                                                         const Observation& forecast);
 
-// The proposals with their first 41 states simulated (§3.4–3.5) from the ego state.
+// The proposals along the cache's centerline with their first 41 states simulated (§3.4–3.5) from
+// the ego state, and the simulated states' geometry on the cache's drivable area and route.
 struct PdmClosedProposals {
   std::vector<std::vector<EgoState>> states;     // 15 × 51, as pdm_closed_proposals
   std::vector<std::vector<EgoState>> simulated;  // 15 × 41
+  std::vector<PdmGeometry> geometry;             // of `simulated`
 };
-PdmClosedProposals simulated_pdm_closed_proposals(const PdmClosedInput& input, const DiscretePath& centerline,
-                                                  const Observation& forecast);
+PdmClosedProposals simulated_pdm_closed_proposals(const PdmClosedInput& input, const Observation& forecast,
+                                                  const MetricCache& cache);
 
 // The selected proposal (51 states): scored against `forecast_cache` — the scene's metric cache
 // with its observation replaced by pdm_closed_forecast(input) — by the cache version's scorer

@@ -31,7 +31,11 @@ double PdmEvaluation::masked_progress() const {
 }
 
 PdmEvaluation evaluate_pdm(const std::vector<EgoState>& simulated, const MetricCache& cache) {
-  const PdmGeometry geometry = pdm_geometry(simulated, cache);
+  return evaluate_pdm(simulated, pdm_geometry(simulated, cache), cache);
+}
+
+PdmEvaluation evaluate_pdm(const std::vector<EgoState>& simulated, const PdmGeometry& geometry,
+                           const MetricCache& cache) {
   PdmEvaluation e;
   e.sub.no_collision = no_at_fault_collisions(simulated, geometry, cache);
   e.sub.drivable_area = drivable_area_compliance(geometry);

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "metrics/metric_cache.h"
+#include "metrics/pdm_geometry.h"
 #include "metrics/pdm_score.h"
 
 namespace sgdrive {
@@ -43,6 +44,10 @@ struct PdmEvaluation {
   double masked_progress() const;  // raw · NC · DAC (§5 EP)
 };
 PdmEvaluation evaluate_pdm(const std::vector<EgoState>& simulated, const MetricCache& cache);
+// The same with the states' geometry given (it depends on the drivable area and the route only, so
+// both metric versions can share it).
+PdmEvaluation evaluate_pdm(const std::vector<EgoState>& simulated, const PdmGeometry& geometry,
+                           const MetricCache& cache);
 
 // The part both scorers share (§3): checks every trajectory, then simulates each of them and
 // PDM-Closed's reference (§3.1 step 4: its 51 cached states resampled to 41 like a submission)
