@@ -56,6 +56,29 @@ void BM_MetricCache(benchmark::State& state) {
 }
 BENCHMARK(BM_MetricCache)->Arg(1)->Arg(2)->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
 
+// Where the cache's time goes: the cache alone (ground-truth observation, drivable area, route and
+// centerline), and PDM-Closed's run on it (forecast, 15 proposals, their simulation and geometry)
+// and selection.
+void BM_MetricCacheWithoutReference(benchmark::State& state) {
+  for (auto _ : state) benchmark::DoNotOptimize(build_metric_cache(scene(), NavsimVersion::v1));
+}
+BENCHMARK(BM_MetricCacheWithoutReference)->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
+
+void BM_PdmClosedRun(benchmark::State& state) {
+  MetricCache cache = build_metric_cache(scene(), NavsimVersion::v1);
+  for (auto _ : state) benchmark::DoNotOptimize(run_pdm_closed(scene(), cache));
+}
+BENCHMARK(BM_PdmClosedRun)->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
+
+void BM_PdmClosedSelection(benchmark::State& state) {
+  const NavsimVersion version = state.range(0) == 1 ? NavsimVersion::v1 : NavsimVersion::v2;
+  MetricCache cache = build_metric_cache(scene(), version);
+  PdmClosedRun run = run_pdm_closed(scene(), cache);
+  for (auto _ : state) add_pdm_closed_reference(run, cache);
+  state.SetLabel(version == NavsimVersion::v1 ? "v1" : "v2");
+}
+BENCHMARK(BM_PdmClosedSelection)->Arg(1)->Arg(2)->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
+
 // Memory of cached scenes: RSS growth while holding 20 metric caches (v2, with the reference)
 // of the bench scene, scaled to 1000 scenes. (Caches hold GEOS geometries: not copyable.)
 void BM_MetricCacheMemory(benchmark::State& state) {
