@@ -34,8 +34,7 @@ struct AgentInput {
 // Poses, velocities and accelerations are rounded to float32, as NAVSIM's AgentInput holds them
 // (navsim.md §12).
 inline AgentInput agent_input(const Scene& scene) {
-  auto f32 = [](double v) { return double(float(v)); };
-  auto f32_vec = [&](Vec2 v) { return Vec2(f32(v.x), f32(v.y)); };
+  auto f32_vec = [](Vec2 v) { return Vec2(as_float32(v.x), as_float32(v.y)); };
   require(int(scene.frames.size()) > Scene::kCurrentFrame, "scene {}: {} frames, no current frame",
           scene.metadata.token, scene.frames.size());
   AgentInput input;
@@ -44,7 +43,7 @@ inline AgentInput agent_input(const Scene& scene) {
   for (int i = 0; i < Scene::kNumHistoryFrames; ++i) {
     const Frame& f = scene.frames[i];
     const SE2 pose = now.to_local(f.ego.pose);
-    input.ego[i] = {SE2(f32(pose.x), f32(pose.y), f32(pose.heading)), f32_vec(f.ego.velocity),
+    input.ego[i] = {SE2(as_float32(pose.x), as_float32(pose.y), as_float32(pose.heading)), f32_vec(f.ego.velocity),
                     f32_vec(f.ego.acceleration), one_hot(f.command)};
     input.sensors.push_back(f.sensors);
   }

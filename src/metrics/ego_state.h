@@ -29,4 +29,12 @@ inline double principal_value(double angle) {
   return r - M_PI;
 }
 
+// v rounded to the nearest float32, as NAVSIM's float32 arrays hold it (navsim.md §12). Through a
+// volatile: GCC 12's SLP vectorizer drops a double -> float -> double round trip done on pairs of
+// values at -O2, returning v unrounded.
+inline double as_float32(double v) {
+  volatile float rounded = static_cast<float>(v);
+  return rounded;
+}
+
 }  // namespace sgdrive

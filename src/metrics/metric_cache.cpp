@@ -11,7 +11,7 @@ constexpr double kDrivableAreaRadius = 100;  // navsim.md §8: the ±100 m squar
 }
 
 EgoStatus navsim_ego_status(const EgoStatus& logged) {
-  auto f32 = [](Vec2 v) { return Vec2(double(float(v.x)), double(float(v.y))); };
+  auto f32 = [](Vec2 v) { return Vec2(as_float32(v.x), as_float32(v.y)); };
   return {logged.pose, f32(logged.velocity), f32(logged.acceleration)};
 }
 

@@ -57,7 +57,7 @@ void check_trajectory(const Trajectory& trajectory, const std::string& token) {
     require(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.heading),
             "scene {}: trajectory pose {} is not finite ({}, {}, {})", token, i, p.x, p.y, p.heading);
     require(std::hypot(p.x, p.y) <= kMaxPoseDistance_m,
-            "scene {}: trajectory pose {} is {:.1f} m from the ego (more than {} m in 4 s)", token, i,
+            "scene {}: trajectory pose {} is {:.1f} m from the ego (more than {:.0f} m)", token, i,
             std::hypot(p.x, p.y), kMaxPoseDistance_m);
   }
 }

@@ -26,11 +26,12 @@ struct PdmResult {
   std::vector<ProposalScore> proposals;  // one per agent trajectory, in order
 };
 
-// What a submitted trajectory must look like (navsim.md §1: 8 poses at 0.5 s). Poses further
-// than kMaxPoseDistance_m from the ego (600 m in 4 s is > 500 km/h) are rejected as absurd.
+// What a submitted trajectory must look like (navsim.md §1: 8 poses at 0.5 s). NAVSIM scores any
+// finite pose, however absurd (it fails DAC or NC, and counts); so does this scorer, up to
+// kMaxPoseDistance_m from the ego, a bound on the arithmetic rather than on the planner.
 constexpr int kTrajectoryPoses = 8;
 constexpr double kTrajectoryInterval_s = 0.5;
-constexpr double kMaxPoseDistance_m = 600;
+constexpr double kMaxPoseDistance_m = 1e6;
 
 // Throws Error naming the scene token on a malformed trajectory (pose count, interval,
 // non-finite or absurd pose).

@@ -20,7 +20,7 @@ Scene northbound_scene() {
   for (int i = 0; i < Scene::kNumFrames; ++i) {
     Frame f;
     f.ego.pose = SE2(0, 2 * i, M_PI / 2);
-    f.ego.velocity = {3.0 + i, 4.0};
+    f.ego.velocity = {3.0 + i, 4.1};
     f.ego.acceleration = {0.5 * i, -0.1};
     f.command = i == Scene::kCurrentFrame ? DrivingCommand::left : DrivingCommand::forward;
     scene.frames.push_back(f);
@@ -39,6 +39,7 @@ TEST(AgentInput, HistoryRelativeToTheCurrentPoseAndNothingElse) {
     EXPECT_EQ(in.ego[i].acceleration.x, 0.5 * i);
     // ... held in float32, as NAVSIM's AgentInput holds them (navsim.md §12).
     EXPECT_EQ(in.ego[i].acceleration.y, double(-0.1f));
+    EXPECT_EQ(in.ego[i].velocity.y, double(4.1f));
     EXPECT_NE(in.ego[i].acceleration.y, -0.1);
   }
   EXPECT_EQ(in.current().command, (std::array<float, 4>{1, 0, 0, 0}));  // left

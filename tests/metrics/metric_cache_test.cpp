@@ -285,6 +285,27 @@ TEST(Observation, V2RemovesObjectsOverlappingTheInitialEgoBox) {
   EXPECT_EQ(v2_cache.past_human_states[3].time_us, 1'500'000);
 }
 
+TEST(MetricCache, EgoVelocityAndAccelerationAreHeldInFloat32) {
+  // NAVSIM's scene loader keeps them as float32 (navsim.md §12): 0.1 m/s becomes 0.100000001490116.
+  Scene scene = parked_scene(small_map());
+  for (Frame& f : scene.frames) {
+    f.ego.pose = SE2(664000.123456789, 3997000.987654321, 0.3);
+    f.ego.velocity = {0.1, -0.3};
+    f.ego.acceleration = {1.7, 0.01};
+  }
+  const MetricCache cache = build_metric_cache(scene, NavsimVersion::v2);
+  EXPECT_EQ(cache.ego.velocity.x, double(0.1f));
+  EXPECT_EQ(cache.ego.velocity.y, double(-0.3f));
+  EXPECT_EQ(cache.ego.acceleration.x, double(1.7f));
+  EXPECT_EQ(cache.ego.acceleration.y, double(0.01f));
+  EXPECT_NE(cache.ego.velocity.x, 0.1);
+  // The world pose stays float64, and the history HC reads goes through the same loader.
+  EXPECT_EQ(cache.ego.pose.x, 664000.123456789);
+  ASSERT_EQ(cache.past_human_states.size(), 4u);
+  EXPECT_EQ(cache.past_human_states[0].vx, double(0.1f));
+  EXPECT_EQ(cache.past_human_states[0].ax, double(1.7f));
+}
+
 TEST(Observation, RejectsShortScenes) {
   Scene scene = parked_scene(small_map());
   scene.frames.resize(Scene::kCurrentFrame + 9);  // enough for v2 (0..4 s), not for v1

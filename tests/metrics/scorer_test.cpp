@@ -120,11 +120,21 @@ TEST(Scorer, BadTrajectoriesAreErrorsNamingTheScene) {
   short_one.poses.pop_back();
   expect_error_naming_scene(short_one, "7 poses");
   Trajectory far = straight(10);
-  far.poses[5].x = 1e6;
+  far.poses[5].x = 2e6;
   expect_error_naming_scene(far, "m from the ego");
   Trajectory slow_sampling = straight(10);
   slow_sampling.interval_s = 0.1;
   expect_error_naming_scene(slow_sampling, "interval");
+}
+
+TEST(Scorer, AnAbsurdButFiniteTrajectoryIsScoredAsNavsimScoresIt) {
+  // 700 m ahead in 4 s: NAVSIM simulates and scores it; the tracked ego leaves the road (which ends
+  // at x = 230) and fails DAC.
+  MetricCache cache = cruising_cache();
+  cache.reference_trajectory = reference_at(cache, 10);
+  const PdmResult result = score_proposals(cache, {straight(175)});
+  EXPECT_EQ(result.proposals.at(0).sub.drivable_area, 0);
+  EXPECT_EQ(result.proposals.at(0).score, 0);
 }
 
 TEST(Scorer, BrokenCacheIsAnErrorNamingTheScene) {
