@@ -107,32 +107,24 @@ Vector fit_curvature(const std::vector<EgoState>& p, const Vector& velocity) {
 }
 
 // Lateral model (e, ψ, δ) composed over the horizon (§3.4 step 3), one-step LQR on its result.
+// Each step matrix is I + [[0, v dt, 0], [0, 0, v dt / L], [0, 0, 0]], so the composed A stays
+// upper unitriangular and only its entries a01, a02, a12 move; the updates below are NAVSIM's
+// dense 3 × 3 products with their exact zero and unit terms left out.
 double lateral_steering_rate(const std::array<double, 3>& initial,
                              const std::array<double, kHorizon>& speeds,
                              const std::array<double, kHorizon>& curvatures) {
-  using Mat3 = std::array<std::array<double, 3>, 3>;
-  Mat3 a = {{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}};
+  double a01 = 0, a02 = 0, a12 = 0;
   std::array<double, 3> b = {0, 0, 0}, g = {0, 0, 0};
-  auto apply = [](const Mat3& m, const std::array<double, 3>& v) {
-    std::array<double, 3> out{};
-    for (int r = 0; r < 3; ++r) out[r] = m[r][0] * v[0] + m[r][1] * v[1] + m[r][2] * v[2];
-    return out;
-  };
   for (int j = 0; j < kHorizon; ++j) {
-    Mat3 step = {{{1, speeds[j] * kDt, 0}, {0, 1, speeds[j] * kDt / ego_vehicle::kWheelBase},
-                  {0, 0, 1}}};
-    Mat3 next{};
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c)
-        next[r][c] = step[r][0] * a[0][c] + step[r][1] * a[1][c] + step[r][2] * a[2][c];
-    a = next;
-    b = apply(step, b);
-    b[2] += kDt;
-    g = apply(step, g);
-    g[1] += -speeds[j] * curvatures[j] * kDt;
+    const double m01 = speeds[j] * kDt, m12 = speeds[j] * kDt / ego_vehicle::kWheelBase;
+    a02 += m01 * a12;  // A ← M A (a02 takes the old a12)
+    a01 += m01;
+    a12 += m12;
+    b = {b[0] + m01 * b[1], b[1] + m12 * b[2], b[2] + kDt};  // B ← M B + (0, 0, dt)
+    g = {g[0] + m01 * g[1], g[1] + m12 * g[2] - speeds[j] * curvatures[j] * kDt, g[2]};  // g ← M g + g_j
   }
-  std::array<double, 3> error = apply(a, initial);
-  for (int r = 0; r < 3; ++r) error[r] += g[r];
+  const auto [e, psi, delta] = initial;
+  std::array<double, 3> error = {e + a01 * psi + a02 * delta + g[0], psi + a12 * delta + g[1], delta + g[2]};
   error[1] = principal_value(error[1]);
   error[2] = principal_value(error[2]);
   double numerator = 0, denominator = kRLateral;
