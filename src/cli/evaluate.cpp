@@ -266,6 +266,15 @@ void run_evaluate(const EvaluateRequest& request) {
     epdms.push_back(metric == "epdms");
   }
   require(std::filesystem::path(request.out).extension() == ".csv", "--out '{}': must end in .csv", request.out);
+  if (!request.trajectories.empty())  // the user's file is never overwritten by the results
+    for (const std::string& metric : request.metrics) {
+      const std::string out = request.metrics.size() == 1 ? request.out : metric_out_path(request.out, metric);
+      for (const std::string& written : {out, summary_path(out)}) {
+        std::error_code error;
+        require(!std::filesystem::equivalent(written, request.trajectories, error),
+                "--out '{}' would overwrite --trajectories '{}'", written, request.trajectories);
+      }
+    }
   const std::unique_ptr<Agent> agent = evaluated_agent(request);
   const Dataset data(request.data);
   const std::vector<std::string> tokens = data.scene_tokens(request.split);

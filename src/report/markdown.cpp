@@ -14,8 +14,8 @@ namespace sgdrive {
 namespace {
 
 // summary["mean"] columns of `sgdrive evaluate` (navsim.md §6, §7) and their names in the NAVSIM
-// papers' tables; "score" is PDMS or EPDMS by the summary's metric, and the v2 scorer's own
-// pdm_score column is EPDMS without EC (navsim.md §7).
+// papers' tables; "score" is PDMS or EPDMS by the summary's metric. The v2 scorer's own pdm_score
+// column is EPDMS without EC and before the human filter (navsim.md §7, §12), so it keeps its name.
 const std::vector<std::pair<std::string, std::string>> kScoreColumns = {
     {"no_at_fault_collisions", "NC"},
     {"drivable_area_compliance", "DAC"},
@@ -27,7 +27,7 @@ const std::vector<std::pair<std::string, std::string>> kScoreColumns = {
     {"history_comfort", "HC"},
     {"two_frame_extended_comfort", "EC"},
     {"comfort", "C"},
-    {"pdm_score", "EPDMS w/o EC"},
+    {"pdm_score", "pdm_score"},
     {"score", "score"},
 };
 

@@ -101,3 +101,10 @@ if "$sgdrive" evaluate --data "$tmp/mini.sqlite" --split $split --agent trajecto
   echo "--agent trajectories without a file accepted"; exit 1
 fi
 grep -q -- "--trajectories FILE" "$tmp/err"
+# The results never overwrite the trajectory file.
+cp "$traj" "$tmp/mine.csv"
+if "$sgdrive" evaluate --data "$tmp/mini.sqlite" --split $split --agent trajectories --trajectories "$tmp/mine.csv" --out "$tmp/mine.csv" 2>"$tmp/err"; then
+  echo "--out over --trajectories accepted"; exit 1
+fi
+grep -q "would overwrite --trajectories" "$tmp/err"
+cmp "$traj" "$tmp/mine.csv"

@@ -68,7 +68,7 @@ TEST(Markdown, EpdmsHeadersAndUnknownColumnsLast) {
   std::string e = write_temp("e.json", R"({"metric": "epdms", "mean": {
       "score": 0.6, "pdm_score": 0.62, "lane_keeping": 0.9, "two_frame_extended_comfort": 0.8, "extra": 0.1}})");
   EXPECT_EQ(score_table({{"x", e}}, 1, 2),
-            "| Agent | LK | EC | EPDMS w/o EC | EPDMS | extra |\n"
+            "| Agent | LK | EC | pdm_score | EPDMS | extra |\n"
             "|:---|---:|---:|---:|---:|---:|\n"
             "| x | 0.90 | 0.80 | 0.62 | 0.60 | 0.10 |\n");
 }
