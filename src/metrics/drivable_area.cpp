@@ -45,6 +45,27 @@ bool DrivableAreaMap::in_layer(Vec2 p, DrivableLayer layer) const {
                      [&](const Polygon& polygon) { return polygon.layer == layer && polygon.contains(p); });
 }
 
+std::vector<size_t> DrivableAreaMap::candidates(const Bounds& box) const {
+  std::vector<size_t> near;
+  for (size_t i = 0; i < polygons_.size(); ++i)
+    if (polygons_[i].ring.bounds().intersects(box)) near.push_back(i);
+  return near;
+}
+
+std::vector<size_t> DrivableAreaMap::containing(Vec2 p, const std::vector<size_t>& candidates) const {
+  require(std::isfinite(p.x) && std::isfinite(p.y), "drivable area: query point ({}, {}) is not finite", p.x, p.y);
+  std::vector<size_t> hits;
+  for (size_t i : candidates)
+    if (polygons_[i].contains(p)) hits.push_back(i);
+  return hits;
+}
+
+bool DrivableAreaMap::in_layer(Vec2 p, DrivableLayer layer, const std::vector<size_t>& candidates) const {
+  require(std::isfinite(p.x) && std::isfinite(p.y), "drivable area: query point ({}, {}) is not finite", p.x, p.y);
+  return std::any_of(candidates.begin(), candidates.end(),
+                     [&](size_t i) { return polygons_[i].layer == layer && polygons_[i].contains(p); });
+}
+
 bool RouteLaneIds::contains(MapId id, bool is_connector) const {
   return std::find(lanes.begin(), lanes.end(), LaneGraphNode{id, is_connector}) != lanes.end();
 }

@@ -59,13 +59,16 @@ PdmStep pdm_step(const EgoState& state, const MetricCache& cache) {
   step.footprint = Geometry::from_box(box);
   // Point-in-polygon queries dominate the scorer: each point is queried once and its hits shared.
   const DrivableAreaMap& area = cache.drivable_area;
+  Bounds footprint_bounds;  // holds the corners, the centre and the rear axle
+  for (Vec2 corner : step.corners) footprint_bounds.extend(corner);
+  const std::vector<size_t> near = area.candidates(footprint_bounds);
   std::array<Hits, 4> corner_hits;
-  for (size_t c = 0; c < 4; ++c) corner_hits[c] = area.containing(step.corners[c]);
-  const Hits center_hits = area.containing(step.center);
+  for (size_t c = 0; c < 4; ++c) corner_hits[c] = area.containing(step.corners[c], near);
+  const Hits center_hits = area.containing(step.center, near);
   step.multiple_lanes = in_multiple_lanes(corner_hits, area);
   step.non_drivable = off_drivable_area(corner_hits, area);
   step.oncoming = on_oncoming_lane(center_hits, cache);
-  step.in_intersection = area.in_layer(step.rear_axle.position(), DrivableLayer::intersection);
+  step.in_intersection = area.in_layer(step.rear_axle.position(), DrivableLayer::intersection, near);
   step.center_in_intersection = any_in_layer(center_hits, area, DrivableLayer::intersection);
   return step;
 }
