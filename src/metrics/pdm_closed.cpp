@@ -5,7 +5,6 @@
 #include <cmath>
 #include <optional>
 #include <set>
-#include <string>
 
 #include "common/error.h"
 #include "metrics/epdms_scorer.h"
@@ -99,10 +98,12 @@ struct CorridorEntry {
 // lights on the initial-collision list. NAVSIM finds them once per path and step and shares them
 // among the path's five policies; so does this.
 std::vector<CorridorEntry> corridor_entries(const DiscretePath& path, const Corridor& corridor,
-                                            const OccupancyMap& map, const std::set<std::string>& collided_lights) {
+                                            const OccupancyMap& map, const std::set<MapId>& collided_lights) {
   std::vector<CorridorEntry> entries;
   for (size_t i = 0; i < map.size(); ++i) {
-    if (map.is_red_light(i) && collided_lights.count(map.token(i))) continue;
+    if (map.is_red_light(i) &&
+        collided_lights.count(map.red_lights()[i - map.objects().size()].lane_connector_id))
+      continue;
     const Bounds& box = map.bounds(i);
     if (std::none_of(corridor.reach.begin(), corridor.reach.end(), [&](const Bounds& r) { return r.intersects(box); }))
       continue;
@@ -275,10 +276,9 @@ std::vector<std::vector<EgoState>> pdm_closed_proposals(const PdmClosedInput& in
   // Red lights the ego stands fully inside are PDM-Closed's initial collisions: its leader search
   // skips them (§9); they stay in the forecast, where v2's TLC sees them as NAVSIM's scorer does.
   const Geometry footprint = Geometry::from_box(ego_vehicle::footprint(SE2(input.ego.x, input.ego.y, input.ego.heading)));
-  std::set<std::string> collided_lights;
+  std::set<MapId> collided_lights;  // their lane connectors
   for (const OccupancyMap::RedLight& light : input.red_lights)
-    if (Geometry::polygon(light.polygon).contains(footprint))
-      collided_lights.insert("red_light_" + std::to_string(light.lane_connector_id));
+    if (Geometry::polygon(light.polygon).contains(footprint)) collided_lights.insert(light.lane_connector_id);
   std::vector<std::vector<EgoState>> proposals;
   for (double offset : kLateralOffsets) {
     const DiscretePath path = offset == 0 ? centerline : centerline.parallel(offset);
