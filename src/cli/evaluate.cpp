@@ -170,6 +170,11 @@ std::string metric_out_path(const std::string& out, const std::string& metric) {
 
 namespace {
 
+// Where one metric's CSV goes: --out itself, or OUT-<metric>.csv when several metrics are asked.
+std::string results_path(const EvaluateRequest& request, const std::string& metric) {
+  return request.metrics.size() == 1 ? request.out : metric_out_path(request.out, metric);
+}
+
 std::unique_ptr<Agent> evaluated_agent(const EvaluateRequest& request) {
   if (request.agent != "trajectories") {
     require(request.trajectories.empty(), "--trajectories '{}': only with --agent trajectories", request.trajectories);
@@ -224,7 +229,7 @@ void write_results(const EvaluateRequest& request, const std::string& metric, st
     spdlog::warn("{}: no scene of split '{}' could be scored with {} (first error: {})", request.data, request.split,
                  metric, rows[0].error);
 
-  const std::string out = request.metrics.size() == 1 ? request.out : metric_out_path(request.out, metric);
+  const std::string out = results_path(request, metric);
   nlohmann::json summary = {{"data", request.data},   {"split", request.split}, {"agent", request.agent},
                             {"metric", metric}, {"scenes", rows.size()},  {"valid", valid},
                             {"seconds", seconds}};
@@ -268,7 +273,7 @@ void run_evaluate(const EvaluateRequest& request) {
   require(std::filesystem::path(request.out).extension() == ".csv", "--out '{}': must end in .csv", request.out);
   if (!request.trajectories.empty())  // the user's file is never overwritten by the results
     for (const std::string& metric : request.metrics) {
-      const std::string out = request.metrics.size() == 1 ? request.out : metric_out_path(request.out, metric);
+      const std::string out = results_path(request, metric);
       for (const std::string& written : {out, summary_path(out)}) {
         std::error_code error;
         require(!std::filesystem::equivalent(written, request.trajectories, error),
