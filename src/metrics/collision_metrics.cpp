@@ -53,7 +53,7 @@ double no_at_fault_collisions(const std::vector<EgoState>& states, const PdmGeom
   double score = 1;
   for (size_t t = 0; t < states.size(); ++t) {
     const OccupancyMap& occupancy = cache.observation.steps[t];
-    for (size_t entry : occupancy.intersecting(geometry.steps[t].footprint)) {
+    for (size_t entry : occupancy.intersecting(geometry.steps[t].corners)) {
       if (occupancy.is_red_light(entry)) continue;  // red lights never count for NC (§5)
       const std::string& token = occupancy.token(entry);
       if (not_at_fault.count(token)) continue;
@@ -84,17 +84,13 @@ double time_to_collision_within_bound(const std::vector<EgoState>& states,
     bool off_single_lane = step.multiple_lanes || step.non_drivable || step.in_intersection;
     for (int f : kProjectionSteps) {
       const OccupancyMap& occupancy = cache.observation.steps[t + f];
-      // Unshifted, the projected footprint is the step's own (same corners, same ring).
-      Geometry shifted;
+      // Unshifted (f = 0), the projected footprint is the step's own, corner for corner.
+      std::array<Vec2, 4> projected = step.corners;
       if (f > 0) {
-        Vec2 shift = step.rear_axle.forward() * (s * Observation::kStepS * f);
-        Ring projected;
-        for (Vec2 corner : step.corners) projected.push_back(corner + shift);
-        if (!occupancy.any_near(bounds_of(projected))) continue;  // nothing to hit: skip building it
-        shifted = Geometry::polygon(projected);
+        const Vec2 shift = step.rear_axle.forward() * (s * Observation::kStepS * f);
+        for (Vec2& corner : projected) corner = corner + shift;
       }
-      const Geometry& footprint = f > 0 ? shifted : step.footprint;
-      for (size_t entry : occupancy.intersecting(footprint)) {
+      for (size_t entry : occupancy.intersecting(projected)) {
         const std::string& token = occupancy.token(entry);
         if (occupancy.is_red_light(entry) || ignored.count(token)) continue;
         // The track's position is its polygon's centroid at t + f (its first-seen heading does
@@ -116,7 +112,7 @@ double traffic_light_compliance(const PdmGeometry& geometry, const MetricCache& 
           cache.observation.steps.size(), geometry.steps.size());
   for (size_t t = 0; t < geometry.steps.size(); ++t) {
     const OccupancyMap& occupancy = cache.observation.steps[t];
-    for (size_t entry : occupancy.intersecting(geometry.steps[t].footprint))
+    for (size_t entry : occupancy.intersecting(geometry.steps[t].corners))
       if (occupancy.is_red_light(entry)) return 0;
   }
   return 1;

@@ -31,15 +31,18 @@ bool DrivableAreaMap::Polygon::contains(Vec2 p) const {
   return location == RingLocation::undecided ? geometry.contains_point(p) : location == RingLocation::interior;
 }
 
-namespace {
-// A point's own bounds: the polygons that can contain it are the ones whose bounds hold it.
-Bounds point_bounds(Vec2 p) { return Bounds{p.x, p.y, p.x, p.y}; }
-}  // namespace
-
-std::vector<size_t> DrivableAreaMap::containing(Vec2 p) const { return containing(p, candidates(point_bounds(p))); }
+std::vector<size_t> DrivableAreaMap::containing(Vec2 p) const {
+  require(std::isfinite(p.x) && std::isfinite(p.y), "drivable area: query point ({}, {}) is not finite", p.x, p.y);
+  std::vector<size_t> hits;
+  for (size_t i = 0; i < polygons_.size(); ++i)
+    if (polygons_[i].contains(p)) hits.push_back(i);
+  return hits;
+}
 
 bool DrivableAreaMap::in_layer(Vec2 p, DrivableLayer layer) const {
-  return in_layer(p, layer, candidates(point_bounds(p)));
+  require(std::isfinite(p.x) && std::isfinite(p.y), "drivable area: query point ({}, {}) is not finite", p.x, p.y);
+  return std::any_of(polygons_.begin(), polygons_.end(),
+                     [&](const Polygon& polygon) { return polygon.layer == layer && polygon.contains(p); });
 }
 
 std::vector<size_t> DrivableAreaMap::candidates(const Bounds& box) const {
@@ -47,20 +50,6 @@ std::vector<size_t> DrivableAreaMap::candidates(const Bounds& box) const {
   for (size_t i = 0; i < polygons_.size(); ++i)
     if (polygons_[i].ring.bounds().intersects(box)) near.push_back(i);
   return near;
-}
-
-std::vector<size_t> DrivableAreaMap::containing(Vec2 p, const std::vector<size_t>& candidates) const {
-  require(std::isfinite(p.x) && std::isfinite(p.y), "drivable area: query point ({}, {}) is not finite", p.x, p.y);
-  std::vector<size_t> hits;
-  for (size_t i : candidates)
-    if (polygons_[i].contains(p)) hits.push_back(i);
-  return hits;
-}
-
-bool DrivableAreaMap::in_layer(Vec2 p, DrivableLayer layer, const std::vector<size_t>& candidates) const {
-  require(std::isfinite(p.x) && std::isfinite(p.y), "drivable area: query point ({}, {}) is not finite", p.x, p.y);
-  return std::any_of(candidates.begin(), candidates.end(),
-                     [&](size_t i) { return polygons_[i].layer == layer && polygons_[i].contains(p); });
 }
 
 bool RouteLaneIds::contains(MapId id, bool is_connector) const {

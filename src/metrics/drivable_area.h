@@ -38,12 +38,9 @@ class DrivableAreaMap {
   // Whether some polygon of `layer` contains p strictly.
   bool in_layer(Vec2 p, DrivableLayer layer) const;
 
-  // The same two queries over `candidates` only: the polygons (ascending) whose bounds meet a box
-  // holding every query point, from candidates(box). The scorer asks six points of one ego
-  // footprint, and a few of the map's polygons come near it.
+  // The polygons (ascending) whose bounds meet `box`: the only ones that can contain a point in
+  // it. The scorer asks six points of one ego footprint, and a few of the map's polygons come near.
   std::vector<size_t> candidates(const Bounds& box) const;
-  std::vector<size_t> containing(Vec2 p, const std::vector<size_t>& candidates) const;
-  bool in_layer(Vec2 p, DrivableLayer layer, const std::vector<size_t>& candidates) const;
 
  private:
   void add(MapId id, DrivableLayer layer, const Ring& ring);

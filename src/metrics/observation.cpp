@@ -44,17 +44,17 @@ OccupancyMap::OccupancyMap(std::vector<WorldObject> objects, std::vector<RedLigh
   for (const Geometry& polygon : polygons_) bounds_.push_back(polygon.bounds());
 }
 
-std::vector<size_t> OccupancyMap::intersecting(const Geometry& query) const {
+std::vector<size_t> OccupancyMap::intersecting(const std::array<Vec2, 4>& footprint) const {
   std::vector<size_t> hits;
-  if (polygons_.empty()) return hits;
-  const Bounds query_bounds = query.bounds();
-  for (size_t i = 0; i < polygons_.size(); ++i)
-    if (bounds_[i].intersects(query_bounds) && polygons_[i].intersects(query)) hits.push_back(i);
+  Bounds query_bounds;
+  for (Vec2 corner : footprint) query_bounds.extend(corner);
+  Geometry query;  // built on the first entry whose bounds meet the footprint's
+  for (size_t i = 0; i < polygons_.size(); ++i) {
+    if (!bounds_[i].intersects(query_bounds)) continue;
+    if (!query) query = Geometry::polygon(Ring(footprint.begin(), footprint.end()));
+    if (polygons_[i].intersects(query)) hits.push_back(i);
+  }
   return hits;
-}
-
-bool OccupancyMap::any_near(const Bounds& bounds) const {
-  return std::any_of(bounds_.begin(), bounds_.end(), [&](const Bounds& b) { return b.intersects(bounds); });
 }
 
 int observation_steps(NavsimVersion version) { return version == NavsimVersion::v1 ? 51 : 41; }
@@ -170,7 +170,7 @@ void remove_initial_overlaps(Observation& observation, const OrientedBox& initia
   if (observation.steps.empty()) return;
   const OccupancyMap& first = observation.steps.front();
   std::unordered_set<std::string> removed;
-  for (size_t i : first.intersecting(Geometry::from_box(initial_ego_box)))
+  for (size_t i : first.intersecting(initial_ego_box.corners()))
     if (!first.is_red_light(i)) removed.insert(first.token(i));
   if (removed.empty()) return;
   for (OccupancyMap& step : observation.steps) {

@@ -3,6 +3,7 @@
 // NAVSIM v2, red-light lane-connector polygons) with a spatial index for collision queries.
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -49,11 +50,10 @@ class OccupancyMap {
   bool is_red_light(size_t i) const { return i >= objects_.size(); }
   const Geometry& polygon(size_t i) const { return polygons_[i]; }
   const Bounds& bounds(size_t i) const { return bounds_[i]; }
-  // Entries whose polygon intersects `query` (touching counts, navsim.md §12), ascending.
-  std::vector<size_t> intersecting(const Geometry& query) const;
-  // Whether some entry's bounds touch `bounds`. When none does, no query geometry within those
-  // bounds can intersect anything, and the caller need not build it.
-  bool any_near(const Bounds& bounds) const;
+  // Entries whose polygon intersects the quadrilateral `footprint` (an ego box's corners, FL, RL,
+  // RR, FR; touching counts, navsim.md §12), ascending. Its GEOS polygon is built only when some
+  // entry's bounds meet the footprint's: most steps of most trajectories come near nothing.
+  std::vector<size_t> intersecting(const std::array<Vec2, 4>& footprint) const;
 
  private:
   std::vector<WorldObject> objects_;

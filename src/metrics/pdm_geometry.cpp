@@ -1,7 +1,6 @@
 #include "metrics/pdm_geometry.h"
 
 #include <algorithm>
-#include <map>
 
 #include "common/error.h"
 #include "scene/ego_vehicle.h"
@@ -14,37 +13,46 @@ bool is_area_layer(DrivableLayer layer) {
          layer == DrivableLayer::carpark_area;
 }
 
-using Hits = std::vector<size_t>;  // drivable-area polygons containing a point
+// The six points of one step that the flags test (navsim.md §4), as bits of a mask: the four
+// corners, the box centre and the rear axle.
+constexpr unsigned kCorners = 0b1111, kCenter = 1u << 4, kRearAxle = 1u << 5;
 
-bool any_in_layer(const Hits& hits, const DrivableAreaMap& area, DrivableLayer layer) {
-  return std::any_of(hits.begin(), hits.end(), [&](size_t i) { return area.polygons()[i].layer == layer; });
-}
+// A drivable-area polygon near the footprint and which of the step's points it holds strictly.
+struct Containment {
+  const DrivableAreaMap::Polygon* polygon;
+  unsigned points;  // bits as above
+};
 
 // navsim.md §4 MULTIPLE_LANES: corners touch more than one lane polygon and no lane holds all four.
-bool in_multiple_lanes(const std::array<Hits, 4>& corner_hits, const DrivableAreaMap& area) {
-  std::map<size_t, int> corners_per_lane;
-  for (const Hits& hits : corner_hits)
-    for (size_t i : hits)
-      if (is_lane_layer(area.polygons()[i].layer)) ++corners_per_lane[i];
-  bool one_lane_holds_all = std::any_of(corners_per_lane.begin(), corners_per_lane.end(),
-                                        [](const auto& entry) { return entry.second == 4; });
-  return corners_per_lane.size() > 1 && !one_lane_holds_all;
+bool in_multiple_lanes(const std::vector<Containment>& near) {
+  int lanes_touched = 0;
+  for (const Containment& c : near) {
+    if (!is_lane_layer(c.polygon->layer) || !(c.points & kCorners)) continue;
+    if ((c.points & kCorners) == kCorners) return false;
+    ++lanes_touched;
+  }
+  return lanes_touched > 1;
 }
 
 // navsim.md §4 NON_DRIVABLE: some corner lies in no roadblock, intersection or car park.
-bool off_drivable_area(const std::array<Hits, 4>& corner_hits, const DrivableAreaMap& area) {
-  return std::any_of(corner_hits.begin(), corner_hits.end(), [&](const Hits& hits) {
-    return std::none_of(hits.begin(), hits.end(), [&](size_t i) { return is_area_layer(area.polygons()[i].layer); });
-  });
+bool off_drivable_area(const std::vector<Containment>& near) {
+  unsigned covered = 0;
+  for (const Containment& c : near)
+    if (is_area_layer(c.polygon->layer)) covered |= c.points;
+  return (covered & kCorners) != kCorners;
 }
 
 // navsim.md §4 ONCOMING: the centre is in no lane or lane connector of the route.
-bool on_oncoming_lane(const Hits& center_hits, const MetricCache& cache) {
-  const DrivableAreaMap& area = cache.drivable_area;
-  return std::none_of(center_hits.begin(), center_hits.end(), [&](size_t i) {
-    const DrivableAreaMap::Polygon& polygon = area.polygons()[i];
-    return is_lane_layer(polygon.layer) &&
-           cache.route_lanes.contains(polygon.id, polygon.layer == DrivableLayer::lane_connector);
+bool on_oncoming_lane(const std::vector<Containment>& near, const RouteLaneIds& route) {
+  return std::none_of(near.begin(), near.end(), [&](const Containment& c) {
+    return (c.points & kCenter) && is_lane_layer(c.polygon->layer) &&
+           route.contains(c.polygon->id, c.polygon->layer == DrivableLayer::lane_connector);
+  });
+}
+
+bool in_intersection(const std::vector<Containment>& near, unsigned point) {
+  return std::any_of(near.begin(), near.end(), [&](const Containment& c) {
+    return (c.points & point) && c.polygon->layer == DrivableLayer::intersection;
   });
 }
 
@@ -56,20 +64,26 @@ PdmStep pdm_step(const EgoState& state, const MetricCache& cache) {
   OrientedBox box = ego_vehicle::footprint(step.rear_axle);
   step.corners = box.corners();
   step.center = box.center.position();
-  step.footprint = Geometry::from_box(box);
-  // Point-in-polygon queries dominate the scorer: each point is queried once and its hits shared.
-  const DrivableAreaMap& area = cache.drivable_area;
+  // Point-in-polygon queries dominate the scorer: each polygon near the footprint is asked once
+  // per point, and the flags read the answers.
   Bounds footprint_bounds;  // holds the corners, the centre and the rear axle
   for (Vec2 corner : step.corners) footprint_bounds.extend(corner);
-  const std::vector<size_t> near = area.candidates(footprint_bounds);
-  std::array<Hits, 4> corner_hits;
-  for (size_t c = 0; c < 4; ++c) corner_hits[c] = area.containing(step.corners[c], near);
-  const Hits center_hits = area.containing(step.center, near);
-  step.multiple_lanes = in_multiple_lanes(corner_hits, area);
-  step.non_drivable = off_drivable_area(corner_hits, area);
-  step.oncoming = on_oncoming_lane(center_hits, cache);
-  step.in_intersection = area.in_layer(step.rear_axle.position(), DrivableLayer::intersection, near);
-  step.center_in_intersection = any_in_layer(center_hits, area, DrivableLayer::intersection);
+  std::vector<Containment> near;
+  for (size_t i : cache.drivable_area.candidates(footprint_bounds)) {
+    const DrivableAreaMap::Polygon& polygon = cache.drivable_area.polygons()[i];
+    unsigned points = 0;
+    for (size_t c = 0; c < 4; ++c)
+      if (polygon.contains(step.corners[c])) points |= 1u << c;
+    if (polygon.contains(step.center)) points |= kCenter;
+    if (polygon.layer == DrivableLayer::intersection && polygon.contains(step.rear_axle.position()))
+      points |= kRearAxle;
+    if (points) near.push_back({&polygon, points});
+  }
+  step.multiple_lanes = in_multiple_lanes(near);
+  step.non_drivable = off_drivable_area(near);
+  step.oncoming = on_oncoming_lane(near, cache.route_lanes);
+  step.in_intersection = in_intersection(near, kRearAxle);
+  step.center_in_intersection = in_intersection(near, kCenter);
   return step;
 }
 

@@ -6,7 +6,6 @@
 #include <array>
 #include <vector>
 
-#include "geometry/geos.h"
 #include "metrics/ego_state.h"
 #include "metrics/metric_cache.h"
 
@@ -16,7 +15,6 @@ struct PdmStep {
   SE2 rear_axle;
   std::array<Vec2, 4> corners;  // FL, RL, RR, FR (navsim.md §3.3)
   Vec2 center;                  // the box centre, NAVSIM's 5th point
-  Geometry footprint;           // ring FL -> RL -> RR -> FR -> FL
   bool multiple_lanes = false;
   bool non_drivable = false;
   bool oncoming = false;

@@ -226,15 +226,18 @@ TEST(Observation, CollisionQueriesFindIntersectingBoxes) {
   ASSERT_EQ(step.size(), 2u);
   // The "near" box spans x 8..12; a box centred at x = 6.5 with length 3 reaches x = 8 (touching).
   OrientedBox touching{SE2(6.5, 0, 0), 3, 2}, clear{SE2(6, 0, 0), 3, 2};
-  std::vector<size_t> hits = step.intersecting(Geometry::from_box(touching));
+  std::vector<size_t> hits = step.intersecting(touching.corners());
   ASSERT_EQ(hits.size(), 1u);
   EXPECT_EQ(step.token(hits[0]), "near");
-  EXPECT_TRUE(step.intersecting(Geometry::from_box(clear)).empty());
-  // Bounds alone: "near" spans x 8..12, "far" 48..52; touching counts, the gap between does not.
-  EXPECT_TRUE(step.any_near(bounds_of({{7, -1}, {8, 1}})));
-  EXPECT_TRUE(step.any_near(bounds_of({{52, 0}, {60, 0.5}})));
-  EXPECT_FALSE(step.any_near(bounds_of({{12.01, -1}, {47.99, 1}})));
-  EXPECT_FALSE(step.any_near(bounds_of({{9, 5}, {11, 6}})));  // beside it
+  EXPECT_TRUE(step.intersecting(clear.corners()).empty());
+  // A 2 m square turned 45° (|x − cx| + |y − cy| ≤ √2) whose bounds overlap the corner (12, 1)
+  // of "near": centred at (13, 2) the corner is √2·√2 = 2 > √2 away in that norm (no contact),
+  // centred at (12.5, 1.5) 1 < √2 (contact).
+  OrientedBox diamond_clear{SE2(13, 2, M_PI / 4), 2, 2}, diamond_hit{SE2(12.5, 1.5, M_PI / 4), 2, 2};
+  EXPECT_TRUE(step.intersecting(diamond_clear.corners()).empty());
+  EXPECT_EQ(step.intersecting(diamond_hit.corners()), std::vector<size_t>{0});
+  // Both boxes at once: the query spans x 8..52.
+  EXPECT_EQ(step.intersecting(OrientedBox{SE2(30, 0, 0), 44, 1}.corners()), (std::vector<size_t>{0, 1}));
 }
 
 TEST(Observation, RedLightsOfOnRouteConnectorsOnly) {
@@ -253,8 +256,8 @@ TEST(Observation, RedLightsOfOnRouteConnectorsOnly) {
     EXPECT_EQ(step.red_lights()[0].lane_connector_id, 31);
   }
   // The light's polygon is the connector's: an ego box inside [20, 30] x [0, 5] hits it.
-  EXPECT_EQ(v2.steps[0].intersecting(Geometry::from_box({SE2(25, 2.5, 0), 2, 1})).size(), 1u);
-  EXPECT_TRUE(v2.steps[0].intersecting(Geometry::from_box({SE2(25, 7.5, 0), 2, 1})).empty());
+  EXPECT_EQ(v2.steps[0].intersecting(OrientedBox{SE2(25, 2.5, 0), 2, 1}.corners()).size(), 1u);
+  EXPECT_TRUE(v2.steps[0].intersecting(OrientedBox{SE2(25, 7.5, 0), 2, 1}.corners()).empty());
   EXPECT_TRUE(build_observation(scene, NavsimVersion::v1).steps[0].red_lights().empty());
 }
 
