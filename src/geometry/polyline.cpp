@@ -21,6 +21,22 @@ double distance_to_box(const Bounds& b, Vec2 p) {
   return std::hypot(dx, dy);
 }
 
+// GEOS's Distance::pointToSegment, operation for operation, so that a threshold on it decides as
+// Shapely's distance does.
+double geos_point_to_segment(Vec2 p, Vec2 a, Vec2 b) {
+  auto point_distance = [](Vec2 u, Vec2 v) {
+    const double dx = u.x - v.x, dy = u.y - v.y;
+    return std::sqrt(dx * dx + dy * dy);
+  };
+  if (a == b) return point_distance(p, a);
+  const double len2 = (b.x - a.x) * (b.x - a.x) + (b.y - a.y) * (b.y - a.y);
+  const double r = ((p.x - a.x) * (b.x - a.x) + (p.y - a.y) * (b.y - a.y)) / len2;
+  if (r <= 0.0) return point_distance(p, a);
+  if (r >= 1.0) return point_distance(p, b);
+  const double s = ((a.y - p.y) * (b.x - a.x) - (a.x - p.x) * (b.y - a.y)) / len2;
+  return std::fabs(s) * std::sqrt(len2);
+}
+
 }  // namespace
 
 Polyline::Polyline(std::vector<Vec2> points) : points_(std::move(points)) {
@@ -122,18 +138,49 @@ void Polyline::search_tree(uint32_t index, Vec2 p, double slack, PolylineProject
   if (second_bound - slack <= best.distance) search_tree(second, p, slack, best);
 }
 
+// Rounding of a distance to a segment is a few ulps of the coordinates' magnitude; 1e-9 relative
+// is ~10^6 ulps, so pruning the tree's boxes by this much more only costs a few extra segment tests.
+double Polyline::rounding_slack(Vec2 p) const {
+  const Bounds& box = tree_[0].box;
+  const double magnitude = std::max({std::abs(box.min_x), std::abs(box.max_x), std::abs(box.min_y),
+                                     std::abs(box.max_y), std::abs(p.x), std::abs(p.y)});
+  return 1e-9 * (1 + magnitude);
+}
+
 PolylineProjection Polyline::project(Vec2 p) const {
   // A non-finite query matches no segment in the scan either: fall through to it.
   if (tree_.empty() || !std::isfinite(p.x) || !std::isfinite(p.y)) return project_by_scan(p);
   PolylineProjection best;
   best.distance = std::numeric_limits<double>::infinity();
-  // Rounding of a closest point is a few ulps of the coordinates' magnitude; 1e-9 relative is
-  // ~10^6 ulps, so the slack only costs a few extra segment tests.
-  const Bounds& box = tree_[0].box;
-  const double magnitude = std::max({std::abs(box.min_x), std::abs(box.max_x), std::abs(box.min_y),
-                                     std::abs(box.max_y), std::abs(p.x), std::abs(p.y)});
-  search_tree(0, p, 1e-9 * (1 + magnitude), best);
+  search_tree(0, p, rounding_slack(p), best);
   return best;
+}
+
+bool Polyline::segment_within(size_t i, Vec2 p, double radius) const {
+  return geos_point_to_segment(p, points_[i], points_[i + 1]) <= radius;
+}
+
+// Depth first, stopping at the first segment within `radius`; a node is skipped when its box is
+// farther than `bound` (the radius plus the rounding slack).
+bool Polyline::any_within(uint32_t index, Vec2 p, double bound, double radius) const {
+  const SegmentNode& node = tree_[index];
+  if (distance_to_box(node.box, p) > bound) return false;
+  if (node.child == 0) {
+    for (uint32_t i = node.first; i < node.last; ++i)
+      if (segment_within(i, p, radius)) return true;
+    return false;
+  }
+  return any_within(node.child, p, bound, radius) || any_within(node.child + 1, p, bound, radius);
+}
+
+bool Polyline::within(Vec2 p, double radius) const {
+  require(!points_.empty(), "within on an empty polyline");
+  if (points_.size() == 1) return geos_point_to_segment(p, points_[0], points_[0]) <= radius;
+  if (!tree_.empty() && std::isfinite(p.x) && std::isfinite(p.y))
+    return any_within(0, p, radius + rounding_slack(p), radius);
+  for (size_t i = 0; i + 1 < points_.size(); ++i)
+    if (segment_within(i, p, radius)) return true;
+  return false;
 }
 
 PolylineProjection Polyline::project_by_scan(Vec2 p) const {

@@ -40,6 +40,10 @@ class Polyline {
   // over their segments, with results identical to project_by_scan.
   PolylineProjection project(Vec2 p) const;
   PolylineProjection project_by_scan(Vec2 p) const;  // the plain linear scan, for reference
+  // Whether p is within `radius` of the polyline, the distance computed as GEOS computes a point's
+  // distance to a linestring (Shapely's point.distance(line), navsim.md §6 LK): a query that stops
+  // at the first segment near enough.
+  bool within(Vec2 p, double radius) const;
 
   // Points every `step` metres (plus the end point).
   Polyline resampled(double step) const;
@@ -61,6 +65,9 @@ class Polyline {
   void consider_segment(size_t i, Vec2 p, PolylineProjection& best) const;
   void build_tree(uint32_t index, uint32_t first, uint32_t last);
   void search_tree(uint32_t node, Vec2 p, double slack, PolylineProjection& best) const;
+  double rounding_slack(Vec2 p) const;
+  bool segment_within(size_t i, Vec2 p, double radius) const;
+  bool any_within(uint32_t node, Vec2 p, double bound, double radius) const;
 
   std::vector<Vec2> points_;
   std::vector<double> s_;

@@ -42,7 +42,7 @@ double lane_keeping(const PdmGeometry& geometry, const Polyline& centerline) {
   int consecutive = 0;
   for (const PdmStep& step : geometry.steps) {
     if (step.center_in_intersection) continue;
-    consecutive = centerline.project(step.center).distance > kDeviationLimitM ? consecutive + 1 : 0;
+    consecutive = centerline.within(step.center, kDeviationLimitM) ? 0 : consecutive + 1;
     if (consecutive >= kStepsRequired) return 0;
   }
   return 1;

@@ -9,6 +9,7 @@
 
 #include "common/error.h"
 #include "common/rng.h"
+#include "geometry/geos.h"
 
 namespace sgdrive {
 namespace {
@@ -201,6 +202,42 @@ TEST(Polyline, TreeProjectionOfNonFiniteQueryMatchesScan) {
   EXPECT_TRUE(std::isinf(got.distance));  // no segment is closer than infinity to NaN
   EXPECT_EQ(got.segment, 0u);
   expect_identical(got, brute_force_projection(pts, nan_point), "NaN query");
+}
+
+TEST(Polyline, WithinByHand) {
+  const Polyline line = l_shape();  // (0,0) -> (4,0) -> (4,3)
+  EXPECT_TRUE(line.within({2, 0.5}, 0.5));     // 0.5 m above the first leg: the limit counts
+  EXPECT_FALSE(line.within({2, 0.51}, 0.5));
+  EXPECT_TRUE(line.within({4.3, 1.5}, 0.5));   // 0.3 m right of the second leg
+  EXPECT_FALSE(line.within({5, 4}, 1.4));      // √2 from the end point (4, 3)
+  EXPECT_TRUE(line.within({5, 4}, 1.415));
+  EXPECT_TRUE(Polyline({{1, 1}}).within({1, 2}, 1));
+  EXPECT_FALSE(Polyline({{1, 1}}).within({1, 2.5}, 1));
+}
+
+// Shapely's point.distance(line) is GEOS's: within(p, d) must hold at GEOS's own distance d and
+// fail just below it, on long (tree) and short (scan) lines at UTM-like offsets.
+TEST(Polyline, WithinDecidesAtGeosDistance) {
+  Rng rng(11);
+  for (int line_index = 0; line_index < 20; ++line_index) {
+    const Vec2 origin = line_index % 2 ? Vec2{664000.0, 3997000.0} : Vec2{0, 0};
+    std::vector<Vec2> pts{origin};
+    double heading = rng.uniform(-M_PI, M_PI);
+    const size_t n = line_index % 4 == 0 ? 6 : 300;
+    while (pts.size() < n) {
+      heading += rng.normal(0, 0.2);
+      pts.push_back(pts.back() + Vec2{std::cos(heading), std::sin(heading)} * rng.uniform(0.1, 3));
+    }
+    const Polyline line(pts);
+    const Geometry linestring = Geometry::linestring(pts);
+    for (int q = 0; q < 100; ++q) {
+      const Vec2& anchor = pts[size_t(rng.integer(0, int64_t(pts.size()) - 1))];
+      const Vec2 p = anchor + Vec2{rng.uniform(-2, 2), rng.uniform(-2, 2)};
+      const double d = linestring.distance(Geometry::point(p));
+      EXPECT_TRUE(line.within(p, d)) << line_index << " " << q;
+      EXPECT_FALSE(line.within(p, std::nextafter(d, 0.0))) << line_index << " " << q;
+    }
+  }
 }
 
 }  // namespace
