@@ -37,7 +37,7 @@ bool ego_at_fault(const EgoState& state, const PdmStep& step, const OccupancyMap
   constexpr double kStoppedSpeed = 0.05;  // m/s, rules 1 and 2
   if (speed(state) <= kStoppedSpeed) return false;                                 // STOPPED_EGO
   if (!is_dynamic(first.cls) || first.velocity.norm() <= kStoppedSpeed) return true;  // STOPPED_TRACK
-  const Geometry& polygon = occupancy.polygon(entry);
+  const Geometry polygon = occupancy.polygon(entry);
   if (is_behind(step.rear_axle, polygon.centroid())) return false;                 // ACTIVE_REAR
   Geometry front_bumper = Geometry::linestring({step.corners[0], step.corners[3]});  // FL-FR
   if (front_bumper.intersects(polygon)) return true;                               // ACTIVE_FRONT
@@ -85,7 +85,7 @@ double time_to_collision_within_bound(const std::vector<EgoState>& states,
     for (int f : kProjectionSteps) {
       const OccupancyMap& occupancy = cache.observation.steps[t + f];
       // Unshifted (f = 0), the projected footprint is the step's own, corner for corner.
-      std::array<Vec2, 4> projected = step.corners;
+      Quad projected = step.corners;
       if (f > 0) {
         const Vec2 shift = step.rear_axle.forward() * (s * Observation::kStepS * f);
         for (Vec2& corner : projected) corner = corner + shift;

@@ -35,24 +35,36 @@ OccupancyMap::OccupancyMap(std::vector<WorldObject> objects, std::vector<RedLigh
     : objects_(std::move(objects)), red_lights_(std::move(red_lights)) {
   for (const WorldObject& o : objects_) {
     tokens_.push_back(o.token);
-    polygons_.push_back(Geometry::from_box(o.box));
+    object_corners_.push_back(o.box.corners());
+    Bounds bounds;
+    for (Vec2 corner : object_corners_.back()) bounds.extend(corner);
+    bounds_.push_back(bounds);
   }
   for (const RedLight& light : red_lights_) {
     tokens_.push_back("red_light_" + std::to_string(light.lane_connector_id));
-    polygons_.push_back(Geometry::polygon(light.polygon));
+    red_light_polygons_.push_back(Geometry::polygon(light.polygon));
+    bounds_.push_back(bounds_of(light.polygon));
   }
-  for (const Geometry& polygon : polygons_) bounds_.push_back(polygon.bounds());
 }
 
-std::vector<size_t> OccupancyMap::intersecting(const std::array<Vec2, 4>& footprint) const {
+Geometry OccupancyMap::polygon(size_t i) const {
+  if (is_red_light(i)) return red_light_polygons_[i - objects_.size()].clone();
+  return Geometry::polygon(Ring(object_corners_[i].begin(), object_corners_[i].end()));
+}
+
+std::vector<size_t> OccupancyMap::intersecting(const Quad& footprint) const {
   std::vector<size_t> hits;
   Bounds query_bounds;
   for (Vec2 corner : footprint) query_bounds.extend(corner);
-  Geometry query;  // built on the first entry whose bounds meet the footprint's
-  for (size_t i = 0; i < polygons_.size(); ++i) {
+  Geometry query;  // for red lights: built on the first whose bounds meet the footprint's
+  for (size_t i = 0; i < bounds_.size(); ++i) {
     if (!bounds_[i].intersects(query_bounds)) continue;
+    if (!is_red_light(i)) {
+      if (quads_intersect(object_corners_[i], footprint)) hits.push_back(i);
+      continue;
+    }
     if (!query) query = Geometry::polygon(Ring(footprint.begin(), footprint.end()));
-    if (polygons_[i].intersects(query)) hits.push_back(i);
+    if (red_light_polygons_[i - objects_.size()].intersects(query)) hits.push_back(i);
   }
   return hits;
 }

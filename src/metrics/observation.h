@@ -3,11 +3,11 @@
 // NAVSIM v2, red-light lane-connector polygons) with a spatial index for collision queries.
 #pragma once
 
-#include <array>
 #include <string>
 #include <vector>
 
 #include "geometry/box.h"
+#include "geometry/convex_intersection.h"
 #include "geometry/geos.h"
 #include "scene/frame.h"
 #include "scene/scene.h"
@@ -48,19 +48,22 @@ class OccupancyMap {
   // Entry i: an object for i < objects().size(), else red light i - objects().size().
   const std::string& token(size_t i) const { return tokens_[i]; }  // "red_light_<id>" for lights
   bool is_red_light(size_t i) const { return i >= objects_.size(); }
-  const Geometry& polygon(size_t i) const { return polygons_[i]; }
+  // Entry i's polygon, built on each call: the metrics need it only for contacts, which are rare.
+  Geometry polygon(size_t i) const;
   const Bounds& bounds(size_t i) const { return bounds_[i]; }
   // Entries whose polygon intersects the quadrilateral `footprint` (an ego box's corners, FL, RL,
-  // RR, FR; touching counts, navsim.md §12), ascending. Its GEOS polygon is built only when some
-  // entry's bounds meet the footprint's: most steps of most trajectories come near nothing.
-  std::vector<size_t> intersecting(const std::array<Vec2, 4>& footprint) const;
+  // RR, FR; touching counts, navsim.md §12), ascending, as GEOS decides. Boxes are tested by
+  // separating axes (convex_intersection.h); GEOS polygons are built only where that cannot
+  // decide and for red lights whose bounds meet the footprint's.
+  std::vector<size_t> intersecting(const Quad& footprint) const;
 
  private:
   std::vector<WorldObject> objects_;
   std::vector<RedLight> red_lights_;
   std::vector<std::string> tokens_;
-  std::vector<Geometry> polygons_;
-  std::vector<Bounds> bounds_;  // of polygons_; a few dozen per step: scanned, not indexed
+  std::vector<Quad> object_corners_;
+  std::vector<Geometry> red_light_polygons_;
+  std::vector<Bounds> bounds_;  // of every entry's polygon; a few dozen per step: scanned, not indexed
 };
 
 struct Observation {

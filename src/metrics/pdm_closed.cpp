@@ -88,9 +88,11 @@ Corridor driving_corridor(const DiscretePath& path, double start, double max_tar
   return corridor;
 }
 
-// A forecast entry in the corridor at one step, with the progress of its centroid on the path.
+// A forecast entry in the corridor at one step, with its polygon and the progress of its
+// centroid on the path.
 struct CorridorEntry {
   size_t index;
+  Geometry polygon;
   double progress;
 };
 
@@ -107,8 +109,10 @@ std::vector<CorridorEntry> corridor_entries(const DiscretePath& path, const Corr
     const Bounds& box = map.bounds(i);
     if (std::none_of(corridor.reach.begin(), corridor.reach.end(), [&](const Bounds& r) { return r.intersects(box); }))
       continue;
-    if (!map.polygon(i).intersects(corridor.shape)) continue;
-    entries.push_back({i, path.line().project(map.polygon(i).centroid()).s});
+    Geometry polygon = map.polygon(i);
+    if (!polygon.intersects(corridor.shape)) continue;
+    const double progress = path.line().project(polygon.centroid()).s;
+    entries.push_back({i, std::move(polygon), progress});
   }
   return entries;
 }
@@ -123,7 +127,7 @@ Leader find_leader(const DiscretePath& path, double progress, const SE2& pose,
   for (const CorridorEntry& entry : entries) {
     if (entry.progress <= progress) continue;
     if (!footprint) footprint = Geometry::from_box(ego_vehicle::footprint(pose));
-    const double distance = footprint->distance(map.polygon(entry.index));
+    const double distance = footprint->distance(entry.polygon);
     if (found && distance >= best_distance) continue;
     found = true;
     best_distance = distance;
@@ -226,7 +230,7 @@ PdmClosedInput pdm_closed_input(const Scene& scene, const MetricCache& cache) {
 Observation pdm_closed_forecast(const PdmClosedInput& input) {
   SE2 ego_pose(input.ego.x, input.ego.y, input.ego.heading);
   OrientedBox ego_box = ego_vehicle::footprint(ego_pose);
-  Geometry footprint = Geometry::from_box(ego_box);
+  const Quad footprint = ego_box.corners();
   Vec2 center = ego_box.center.position();
 
   // Nearest first, capped per class, initial collisions left out.
@@ -242,7 +246,7 @@ Observation pdm_closed_forecast(const PdmClosedInput& input) {
     int slot = class_cap_slot(o->cls);
     if (taken[slot] >= kClassCaps[slot]) continue;
     ++taken[slot];
-    if (footprint.intersects(Geometry::from_box(o->box))) continue;
+    if (quads_intersect(footprint, o->box.corners())) continue;
     kept.push_back(*o);
   }
   const std::vector<OccupancyMap::RedLight>& lights = input.red_lights;

@@ -1,0 +1,26 @@
+// Whether two convex quadrilaterals intersect (closed sets: touching counts), with GEOS's answer
+// for the polygons of these rings (Shapely's intersects, navsim.md §12) at a fraction of its cost.
+// The scorer asks it of the ego footprint and every box near it, at every step of every proposal.
+#pragma once
+
+#include <array>
+
+#include "geometry/se2.h"
+
+namespace sgdrive {
+
+using Quad = std::array<Vec2, 4>;  // a ring without its closing vertex, e.g. OrientedBox::corners()
+
+enum class QuadOverlap { disjoint, intersecting, undecided };
+
+// The separating-axis test over the eight edge normals: two convex polygons are disjoint exactly
+// when their projections on one of these axes leave a gap. Decided only when every gap or
+// overlap exceeds the rounding of the projections by far (1e-11 of the coordinates' magnitude:
+// ten micrometres at UTM coordinates); otherwise — and for degenerate or non-convex quads —
+// undecided.
+QuadOverlap separating_axes(const Quad& a, const Quad& b);
+
+// separating_axes' answer where it decides, else GEOS's.
+bool quads_intersect(const Quad& a, const Quad& b);
+
+}  // namespace sgdrive
