@@ -32,19 +32,10 @@ double distance_to_ring_boundary(const Ring& ring, Vec2 p) {
   return best;
 }
 
-void Bounds::extend(Vec2 p) {
-  min_x = std::min(min_x, p.x), min_y = std::min(min_y, p.y);
-  max_x = std::max(max_x, p.x), max_y = std::max(max_y, p.y);
-}
-
 void Bounds::extend(const Bounds& b) {
   if (!b.valid()) return;
   extend(Vec2{b.min_x, b.min_y});
   extend(Vec2{b.max_x, b.max_y});
-}
-
-bool Bounds::intersects(const Bounds& b) const {
-  return min_x <= b.max_x && b.min_x <= max_x && min_y <= b.max_y && b.min_y <= max_y;
 }
 
 Bounds bounds_of(const Ring& ring) {

@@ -2,6 +2,7 @@
 // hot paths of the world simulation; the scorer uses GEOS (geometry/geos.h) for NAVSIM parity.
 #pragma once
 
+#include <algorithm>
 #include <vector>
 
 #include "geometry/se2.h"
@@ -18,9 +19,14 @@ double distance_to_ring_boundary(const Ring& ring, Vec2 p);
 
 struct Bounds {
   double min_x = 1e300, min_y = 1e300, max_x = -1e300, max_y = -1e300;
-  void extend(Vec2 p);
+  void extend(Vec2 p) {  // inline: the scorer's candidate scans call these millions of times
+    min_x = std::min(min_x, p.x), min_y = std::min(min_y, p.y);
+    max_x = std::max(max_x, p.x), max_y = std::max(max_y, p.y);
+  }
   void extend(const Bounds& b);
-  bool intersects(const Bounds& b) const;
+  bool intersects(const Bounds& b) const {
+    return min_x <= b.max_x && b.min_x <= max_x && min_y <= b.max_y && b.min_y <= max_y;
+  }
   bool contains(Vec2 p) const { return p.x >= min_x && p.x <= max_x && p.y >= min_y && p.y <= max_y; }
   bool valid() const { return min_x <= max_x && min_y <= max_y; }
 };

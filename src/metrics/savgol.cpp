@@ -36,12 +36,23 @@ std::vector<double> solve(std::vector<double> m, std::vector<double> b) {
   return u;
 }
 
-// Weights w with Σ_j w[j]·y_j = (deriv-th derivative at `at` of the least-squares polynomial of
-// degree `order` through the samples (positions[j], y_j)) / delta^deriv. This is scipy's
-// minimum-norm lstsq of A·w = e with A[r][j] = positions[j]^r: w = Aᵀ(AAᵀ)⁻¹e.
-std::vector<double> fit_weights(const std::vector<double>& positions, int order, double at,
-                                int deriv, double delta) {
-  const size_t k = order + 1;
+// e[r] = (d^deriv/dt^deriv t^r at t = at) / delta^deriv = r!/(r−deriv)! · at^(r−deriv) / delta^deriv:
+// the deriv-th derivative of the polynomial Σ_r c_r t^r at `at` is Σ_r e[r]·c_r.
+std::vector<double> derivative_basis(int order, double at, int deriv, double delta) {
+  std::vector<double> e(size_t(order) + 1, 0.0);
+  for (size_t r = deriv; r < e.size(); ++r) {
+    double falling = 1;
+    for (size_t i = 0; i < size_t(deriv); ++i) falling *= double(r - i);
+    e[r] = falling * std::pow(at, double(r - deriv)) / std::pow(delta, deriv);
+  }
+  return e;
+}
+
+// Weights w with Σ_j w[j]·y_j = Σ_r e[r]·c_r, c the coefficients of the least-squares polynomial
+// of degree e.size() − 1 through the samples (positions[j], y_j). This is scipy's minimum-norm
+// lstsq of A·w = e with A[r][j] = positions[j]^r: w = Aᵀ(AAᵀ)⁻¹e.
+std::vector<double> fit_weights(const std::vector<double>& positions, const std::vector<double>& e) {
+  const size_t k = e.size();
   std::vector<std::vector<double>> powers(k, std::vector<double>(positions.size()));
   for (size_t j = 0; j < positions.size(); ++j) {
     double p = 1;
@@ -51,13 +62,6 @@ std::vector<double> fit_weights(const std::vector<double>& positions, int order,
   for (size_t r = 0; r < k; ++r)
     for (size_t c = 0; c < k; ++c)
       for (size_t j = 0; j < positions.size(); ++j) gram[r * k + c] += powers[r][j] * powers[c][j];
-  // e[r] = d^deriv/dt^deriv t^r at t = at, i.e. r!/(r−deriv)! · at^(r−deriv).
-  std::vector<double> e(k, 0.0);
-  for (size_t r = deriv; r < k; ++r) {
-    double falling = 1;
-    for (size_t i = 0; i < size_t(deriv); ++i) falling *= double(r - i);
-    e[r] = falling * std::pow(at, double(r - deriv)) / std::pow(delta, deriv);
-  }
   const std::vector<double> u = solve(gram, e);
   std::vector<double> w(positions.size(), 0.0);
   for (size_t j = 0; j < positions.size(); ++j)
@@ -73,13 +77,16 @@ void check_arguments(int window, int polyorder, int deriv, double delta) {
   require(std::isfinite(delta) && delta > 0, "savgol: delta {} must be positive", delta);
 }
 
-// Every weight savgol_filter needs for one window length: the interior's, and one set per edge
-// sample from a fit to the first / last `window` samples, positions taken relative to the
-// window's middle (which changes nothing but the conditioning). They do not depend on the signal
-// nor on its length.
+// Every weight savgol_filter needs for one window length, independent of the signal and of its
+// length: the interior's, and for the edges the fit of a polynomial to the first / last `window`
+// samples (positions relative to the window's middle, which changes nothing but the
+// conditioning) and the derivative of each basis monomial at every edge sample. Fitting once per
+// edge and evaluating the polynomial costs (order + 1)·(window + samples) products, not
+// window·samples: for the scorer's window of 41 over 41 states, a sixth.
 struct FilterWeights {
   std::vector<double> interior;
-  std::vector<std::vector<double>> edge;  // edge[i]: output sample i of the window
+  std::vector<std::vector<double>> coefficients;  // coefficients[r]: weights of the fit's t^r coefficient
+  std::vector<std::vector<double>> edge_basis;    // edge_basis[i]: derivative_basis at window sample i
 };
 
 FilterWeights filter_weights(int window, int polyorder, int deriv, double delta) {
@@ -89,9 +96,14 @@ FilterWeights filter_weights(int window, int polyorder, int deriv, double delta)
   for (size_t j = 0; j < len; ++j) positions[j] = j - middle;
   FilterWeights f;
   f.interior = savgol_coeffs(window, polyorder, deriv, delta);
-  f.edge.resize(len);
+  for (int r = 0; r <= polyorder; ++r) {
+    std::vector<double> unit(size_t(polyorder) + 1, 0.0);
+    unit[size_t(r)] = 1;
+    f.coefficients.push_back(fit_weights(positions, unit));
+  }
+  f.edge_basis.resize(len);
   for (size_t i = 0; i < len; ++i)
-    if (i < half || i >= len - half) f.edge[i] = fit_weights(positions, polyorder, double(i) - middle, deriv, delta);
+    if (i < half || i >= len - half) f.edge_basis[i] = derivative_basis(polyorder, double(i) - middle, deriv, delta);
   return f;
 }
 
@@ -118,7 +130,7 @@ std::vector<double> savgol_coeffs(int window, int polyorder, int deriv, double d
   const double pos = window % 2 == 1 ? window / 2 : window / 2 - 0.5;
   std::vector<double> positions(window);
   for (int j = 0; j < window; ++j) positions[j] = j - pos;
-  return fit_weights(positions, polyorder, 0.0, deriv, delta);
+  return fit_weights(positions, derivative_basis(polyorder, 0.0, deriv, delta));
 }
 
 std::vector<double> savgol_filter(const std::vector<double>& x, int window, int polyorder,
@@ -131,8 +143,15 @@ std::vector<double> savgol_filter(const std::vector<double>& x, int window, int 
   std::vector<double> y(n, 0.0);
   // Interior: every sample whose window lies inside the signal (the edges are overwritten below).
   for (size_t i = lead; i + len - lead <= n; ++i) y[i] = dot(f.interior, x, i - lead);
-  for (size_t i = 0; i < half; ++i) y[i] = dot(f.edge[i], x, 0);
-  for (size_t i = n - half; i < n; ++i) y[i] = dot(f.edge[i - (n - len)], x, n - len);
+  // Edges: the polynomial fitted to the first / last window, evaluated at its edge samples.
+  auto fit = [&](size_t start) {
+    std::vector<double> c;
+    for (const std::vector<double>& w : f.coefficients) c.push_back(dot(w, x, start));
+    return c;
+  };
+  const std::vector<double> first = fit(0), last = fit(n - len);
+  for (size_t i = 0; i < half; ++i) y[i] = dot(f.edge_basis[i], first, 0);
+  for (size_t i = n - half; i < n; ++i) y[i] = dot(f.edge_basis[i - (n - len)], last, 0);
   return y;
 }
 

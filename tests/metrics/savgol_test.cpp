@@ -77,6 +77,33 @@ TEST(SavgolFilter, InteriorIsTheTextbookConvolution) {
   EXPECT_NEAR(smooth[10], 17 / 35.0, 1e-14);
 }
 
+// scipy 1.10's savgol_filter(x, window, polyorder, deriv, delta) (mode "interp") on a signal no
+// polynomial fits, x_i = sin(0.37 i) + 0.02 i² − 0.5 cos(1.3 i), i = 0..40, at samples 0, 3, 20,
+// 38 and 40: interior and both edges.
+TEST(SavgolFilter, MatchesScipyOnARoughSignal) {
+  std::vector<double> x;
+  for (int i = 0; i < 41; ++i) x.push_back(std::sin(0.37 * i) + 0.02 * i * i - 0.5 * std::cos(1.3 * i));
+  struct Case {
+    int window, polyorder, deriv;
+    double delta;
+    std::vector<double> expected;
+  };
+  const Case cases[] = {
+      {41, 2, 0, 1.0, {0.6307139738349492, 0.5918091938845768, 7.830461743285619, 29.31621494425401, 32.5810635577221}},
+      {41, 2, 1, 0.1, {-0.7878396265215772, 0.5284744268524277, 7.987587395971987, 15.885471716215816, 16.763014418465154}},
+      {8, 2, 0, 1.0, {-0.24497324352753072, 1.0599991020706203, 9.352573330427912, 29.853707233699485, 32.598477579996725}},
+      {15, 2, 1, 0.1, {2.1250797280940037, 1.878092580715029, 8.832889234329002, 18.00609426553993, 19.42110968722047}},
+      {5, 3, 2, 0.1, {38.72965007555714, -38.57128081760562, 19.858849956698776, 18.637291662635278, 125.36419724502366}},
+  };
+  for (const Case& c : cases) {
+    const std::vector<double> y = savgol_filter(x, c.window, c.polyorder, c.deriv, c.delta);
+    const int samples[] = {0, 3, 20, 38, 40};
+    for (int k = 0; k < 5; ++k)
+      EXPECT_NEAR(y[samples[k]], c.expected[k], 1e-11 * (1 + std::abs(c.expected[k])))
+          << c.window << "/" << c.polyorder << "/" << c.deriv << " at " << samples[k];
+  }
+}
+
 TEST(SavgolFilter, WindowClippedToShortSignals) {
   // Window 41 on 4 samples = the least-squares line through all of them: y = −0.2 + 0.8 t.
   const auto y = savgol_filter({0, 1, 0, 3}, 41, 1);
