@@ -68,6 +68,8 @@ struct MotionSeries {
 
 MotionSeries motion_series(const std::vector<EgoState>& states, bool center_accelerations) {
   MotionSeries m;
+  for (std::vector<double>* series : {&m.lon_acceleration, &m.lat_acceleration, &m.acceleration_magnitude, &m.heading})
+    series->reserve(states.size());
   for (size_t i = 0; i < states.size(); ++i) {
     const EgoState& s = states[i];
     require(std::isfinite(s.ax) && std::isfinite(s.ay) && std::isfinite(s.heading) &&

@@ -45,13 +45,6 @@ bool DrivableAreaMap::in_layer(Vec2 p, DrivableLayer layer) const {
                      [&](const Polygon& polygon) { return polygon.layer == layer && polygon.contains(p); });
 }
 
-std::vector<size_t> DrivableAreaMap::candidates(const Bounds& box) const {
-  std::vector<size_t> near;
-  for (size_t i = 0; i < polygons_.size(); ++i)
-    if (polygons_[i].ring.bounds().intersects(box)) near.push_back(i);
-  return near;
-}
-
 bool RouteLaneIds::contains(MapId id, bool is_connector) const {
   return std::find(lanes.begin(), lanes.end(), LaneGraphNode{id, is_connector}) != lanes.end();
 }

@@ -38,10 +38,6 @@ class DrivableAreaMap {
   // Whether some polygon of `layer` contains p strictly.
   bool in_layer(Vec2 p, DrivableLayer layer) const;
 
-  // The polygons (ascending) whose bounds meet `box`: the only ones that can contain a point in
-  // it. The scorer asks six points of one ego footprint, and a few of the map's polygons come near.
-  std::vector<size_t> candidates(const Bounds& box) const;
-
  private:
   void add(MapId id, DrivableLayer layer, const Ring& ring);
   std::vector<Polygon> polygons_;  // a few dozen within ±100 m: scanned, each ring indexed by y

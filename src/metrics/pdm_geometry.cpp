@@ -56,7 +56,13 @@ bool in_intersection(const std::vector<Containment>& near, unsigned point) {
   });
 }
 
-PdmStep pdm_step(const EgoState& state, const MetricCache& cache) {
+Bounds footprint_bounds(const PdmStep& step) {  // holds the corners, the centre and the rear axle
+  Bounds bounds;
+  for (Vec2 corner : step.corners) bounds.extend(corner);
+  return bounds;
+}
+
+PdmStep footprint_step(const EgoState& state) {
   require(std::isfinite(state.x) && std::isfinite(state.y) && std::isfinite(state.heading),
           "pdm_geometry: non-finite ego pose at t = {} us", state.time_us);
   PdmStep step;
@@ -64,27 +70,30 @@ PdmStep pdm_step(const EgoState& state, const MetricCache& cache) {
   OrientedBox box = ego_vehicle::footprint(step.rear_axle);
   step.corners = box.corners();
   step.center = box.center.position();
-  // Point-in-polygon queries dominate the scorer: each polygon near the footprint is asked once
-  // per point, and the flags read the answers.
-  Bounds footprint_bounds;  // holds the corners, the centre and the rear axle
-  for (Vec2 corner : step.corners) footprint_bounds.extend(corner);
-  std::vector<Containment> near;
-  for (size_t i : cache.drivable_area.candidates(footprint_bounds)) {
-    const DrivableAreaMap::Polygon& polygon = cache.drivable_area.polygons()[i];
+  return step;
+}
+
+// Point-in-polygon queries dominate the scorer: each polygon near the footprint is asked once
+// per point, and the flags read the answers (`near` is scratch space, reused across steps).
+void classify(PdmStep& step, const std::vector<const DrivableAreaMap::Polygon*>& candidates,
+              const RouteLaneIds& route, std::vector<Containment>& near) {
+  near.clear();
+  const Bounds bounds = footprint_bounds(step);
+  for (const DrivableAreaMap::Polygon* polygon : candidates) {
+    if (!polygon->ring.bounds().intersects(bounds)) continue;
     unsigned points = 0;
     for (size_t c = 0; c < 4; ++c)
-      if (polygon.contains(step.corners[c])) points |= 1u << c;
-    if (polygon.contains(step.center)) points |= kCenter;
-    if (polygon.layer == DrivableLayer::intersection && polygon.contains(step.rear_axle.position()))
+      if (polygon->contains(step.corners[c])) points |= 1u << c;
+    if (polygon->contains(step.center)) points |= kCenter;
+    if (polygon->layer == DrivableLayer::intersection && polygon->contains(step.rear_axle.position()))
       points |= kRearAxle;
-    if (points) near.push_back({&polygon, points});
+    if (points) near.push_back({polygon, points});
   }
   step.multiple_lanes = in_multiple_lanes(near);
   step.non_drivable = off_drivable_area(near);
-  step.oncoming = on_oncoming_lane(near, cache.route_lanes);
+  step.oncoming = on_oncoming_lane(near, route);
   step.in_intersection = in_intersection(near, kRearAxle);
   step.center_in_intersection = in_intersection(near, kCenter);
-  return step;
 }
 
 }  // namespace
@@ -92,7 +101,21 @@ PdmStep pdm_step(const EgoState& state, const MetricCache& cache) {
 PdmGeometry pdm_geometry(const std::vector<EgoState>& states, const MetricCache& cache) {
   PdmGeometry geometry;
   geometry.steps.reserve(states.size());
-  for (const EgoState& state : states) geometry.steps.push_back(pdm_step(state, cache));
+  for (const EgoState& state : states) geometry.steps.push_back(footprint_step(state));
+  // A second of driving spans a few tens of metres: its polygons are found once among the whole
+  // map's, and each step's among those.
+  constexpr size_t kStepsPerChunk = 10;
+  std::vector<const DrivableAreaMap::Polygon*> candidates;
+  std::vector<Containment> near;
+  for (size_t first = 0; first < states.size(); first += kStepsPerChunk) {
+    const size_t last = std::min(states.size(), first + kStepsPerChunk);
+    Bounds chunk;
+    for (size_t t = first; t < last; ++t) chunk.extend(footprint_bounds(geometry.steps[t]));
+    candidates.clear();
+    for (const DrivableAreaMap::Polygon& polygon : cache.drivable_area.polygons())
+      if (polygon.ring.bounds().intersects(chunk)) candidates.push_back(&polygon);
+    for (size_t t = first; t < last; ++t) classify(geometry.steps[t], candidates, cache.route_lanes, near);
+  }
   return geometry;
 }
 
