@@ -82,12 +82,13 @@ double time_to_collision_within_bound(const std::vector<EgoState>& states,
     double s = speed(states[t]);
     if (s < kMovingSpeed) continue;
     bool off_single_lane = step.multiple_lanes || step.non_drivable || step.in_intersection;
+    const Vec2 heading = step.rear_axle.forward();
     for (int f : kProjectionSteps) {
       const OccupancyMap& occupancy = cache.observation.steps[t + f];
       // Unshifted (f = 0), the projected footprint is the step's own, corner for corner.
       Quad projected = step.corners;
       if (f > 0) {
-        const Vec2 shift = step.rear_axle.forward() * (s * Observation::kStepS * f);
+        const Vec2 shift = heading * (s * Observation::kStepS * f);
         for (Vec2& corner : projected) corner = corner + shift;
       }
       for (size_t entry : occupancy.intersecting(projected)) {

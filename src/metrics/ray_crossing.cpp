@@ -56,10 +56,11 @@ IndexedRing::IndexedRing(const Ring& ring) : ring_(ring) {
     for (size_t b = spans[i].first; b <= spans[i].second; ++b) bucket_edges_[filled[b]++] = uint32_t(i);
 }
 
-// Monotone in y, so an edge is listed in the bucket of every y within its range.
+// Monotone in y, so an edge is listed in the bucket of every y within its range. Clamped first,
+// then truncated: the same as flooring, without a call into libm.
 size_t IndexedRing::bucket(double y) const {
   if (!(buckets_per_metre_ > 0)) return 0;
-  const double b = std::floor((y - bounds_.min_y) * buckets_per_metre_);
+  const double b = (y - bounds_.min_y) * buckets_per_metre_;
   return size_t(std::clamp(b, 0.0, double(bucket_start_.size() - 2)));
 }
 
