@@ -31,6 +31,9 @@ std::vector<MapId> red_lane_connectors(const Frame& frame) {
   return red;
 }
 
+OccupancyMap::RedLight::RedLight(MapId id, const Ring& ring)
+    : lane_connector_id(id), polygon(std::make_shared<const Geometry>(Geometry::polygon(ring))), bounds(bounds_of(ring)) {}
+
 OccupancyMap::OccupancyMap(std::vector<WorldObject> objects, std::vector<RedLight> red_lights)
     : objects_(std::move(objects)), red_lights_(std::move(red_lights)) {
   for (const WorldObject& o : objects_) {
@@ -42,13 +45,12 @@ OccupancyMap::OccupancyMap(std::vector<WorldObject> objects, std::vector<RedLigh
   }
   for (const RedLight& light : red_lights_) {
     tokens_.push_back("red_light_" + std::to_string(light.lane_connector_id));
-    red_light_polygons_.push_back(Geometry::polygon(light.polygon));
-    bounds_.push_back(bounds_of(light.polygon));
+    bounds_.push_back(light.bounds);
   }
 }
 
 Geometry OccupancyMap::polygon(size_t i) const {
-  if (is_red_light(i)) return red_light_polygons_[i - objects_.size()].clone();
+  if (is_red_light(i)) return red_lights_[i - objects_.size()].polygon->clone();
   return Geometry::polygon(Ring(object_corners_[i].begin(), object_corners_[i].end()));
 }
 
@@ -64,7 +66,7 @@ std::vector<size_t> OccupancyMap::intersecting(const Quad& footprint) const {
       continue;
     }
     if (!query) query = Geometry::polygon(Ring(footprint.begin(), footprint.end()));
-    if (red_light_polygons_[i - objects_.size()].intersects(query)) hits.push_back(i);
+    if (red_lights_[i - objects_.size()].polygon->intersects(query)) hits.push_back(i);
   }
   return hits;
 }
@@ -142,9 +144,14 @@ std::vector<std::vector<OccupancyMap::RedLight>> red_lights_per_frame(const Scen
   for (const LaneGraphNode& node : route_lanes(map, route_blocks(map, scene.current().roadblock_ids)))
     if (node.is_connector) on_route.insert(node.id);
   std::vector<std::vector<OccupancyMap::RedLight>> per_frame(num_frames);
+  std::unordered_map<MapId, OccupancyMap::RedLight> light_of;  // one polygon per connector
   for (int k = 0; k < num_frames; ++k)
-    for (MapId id : red_lane_connectors(scene.frames[Scene::kCurrentFrame + k]))
-      if (on_route.count(id)) per_frame[k].push_back({id, map.lane_connector(id)->polygon});
+    for (MapId id : red_lane_connectors(scene.frames[Scene::kCurrentFrame + k])) {
+      if (!on_route.count(id)) continue;
+      auto it = light_of.find(id);
+      if (it == light_of.end()) it = light_of.emplace(id, OccupancyMap::RedLight(id, map.lane_connector(id)->polygon)).first;
+      per_frame[k].push_back(it->second);
+    }
   return per_frame;
 }
 

@@ -3,6 +3,7 @@
 // NAVSIM v2, red-light lane-connector polygons) with a spatial index for collision queries.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -35,9 +36,13 @@ std::vector<MapId> red_lane_connectors(const Frame& frame);
 // One step's occupancy map (navsim.md §4): tokens with polygons, objects first, then red lights.
 class OccupancyMap {
  public:
+  // A red light: its lane connector's polygon, built once and shared by every step (and every
+  // copy of the step) that shows the light red.
   struct RedLight {
+    RedLight(MapId lane_connector_id, const Ring& polygon);
     MapId lane_connector_id = kNoId;
-    Ring polygon;
+    std::shared_ptr<const Geometry> polygon;
+    Bounds bounds;
   };
 
   OccupancyMap(std::vector<WorldObject> objects, std::vector<RedLight> red_lights);
@@ -62,7 +67,6 @@ class OccupancyMap {
   std::vector<RedLight> red_lights_;
   std::vector<std::string> tokens_;
   std::vector<Quad> object_corners_;
-  std::vector<Geometry> red_light_polygons_;
   std::vector<Bounds> bounds_;  // of every entry's polygon; a few dozen per step: scanned, not indexed
 };
 

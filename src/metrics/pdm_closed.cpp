@@ -67,25 +67,26 @@ double idm_acceleration(double v, double x, double target_speed, const Leader& l
 // PDM-Closed builds it once per path, at the start, for all 50 steps. `reach` holds each corridor
 // segment's box grown by half the ego width·√2 (square caps) and a centimetre for GEOS's
 // rounding: a forecast entry whose bounds miss all of them cannot intersect the corridor, and
-// most have nothing near, so buffering and intersecting are skipped for them.
+// most have nothing near, so buffering and intersecting are skipped for them. The shape is
+// prepared (GEOS indexes its edges once): every step's entries are tested against it.
 struct Corridor {
-  Geometry shape;
+  PreparedGeometry shape;
   std::vector<Bounds> reach;
 };
 
 Corridor driving_corridor(const DiscretePath& path, double start, double max_target_speed) {
   const std::vector<Vec2> line = path.substring(start, start + max_target_speed * kSteps * kStepS);
-  Corridor corridor;
-  corridor.shape = (line.size() > 1 ? Geometry::linestring(line) : Geometry::point(line[0]))
-                       .buffer(ego_vehicle::kWidth / 2, CapStyle::square);
   const double grow = ego_vehicle::kWidth / 2 * std::sqrt(2.0) + 0.01;
+  std::vector<Bounds> reach;
   for (size_t i = 0; i < line.size(); ++i) {
     Bounds segment = bounds_of({line[i > 0 ? i - 1 : 0], line[i]});
     segment.extend(Vec2(segment.min_x - grow, segment.min_y - grow));
     segment.extend(Vec2(segment.max_x + grow, segment.max_y + grow));
-    corridor.reach.push_back(segment);
+    reach.push_back(segment);
   }
-  return corridor;
+  Geometry shape = (line.size() > 1 ? Geometry::linestring(line) : Geometry::point(line[0]))
+                       .buffer(ego_vehicle::kWidth / 2, CapStyle::square);
+  return {PreparedGeometry(std::move(shape)), std::move(reach)};
 }
 
 // A forecast entry in the corridor at one step, with its polygon and the progress of its
@@ -110,7 +111,7 @@ std::vector<CorridorEntry> corridor_entries(const DiscretePath& path, const Corr
     if (std::none_of(corridor.reach.begin(), corridor.reach.end(), [&](const Bounds& r) { return r.intersects(box); }))
       continue;
     Geometry polygon = map.polygon(i);
-    if (!polygon.intersects(corridor.shape)) continue;
+    if (!corridor.shape.intersects(polygon)) continue;
     const double progress = path.line().project(polygon.centroid()).s;
     entries.push_back({i, std::move(polygon), progress});
   }
@@ -223,7 +224,7 @@ PdmClosedInput pdm_closed_input(const Scene& scene, const MetricCache& cache) {
     input.speed_limit_mps = limit > 0 ? limit : kFallbackSpeedLimit;
   }
   for (MapId id : red_lane_connectors(frame))
-    if (cache.route_lanes.contains(id, true)) input.red_lights.push_back({id, map.lane_connector(id)->polygon});
+    if (cache.route_lanes.contains(id, true)) input.red_lights.emplace_back(id, map.lane_connector(id)->polygon);
   return input;
 }
 
@@ -282,7 +283,7 @@ std::vector<std::vector<EgoState>> pdm_closed_proposals(const PdmClosedInput& in
   const Geometry footprint = Geometry::from_box(ego_vehicle::footprint(SE2(input.ego.x, input.ego.y, input.ego.heading)));
   std::set<MapId> collided_lights;  // their lane connectors
   for (const OccupancyMap::RedLight& light : input.red_lights)
-    if (Geometry::polygon(light.polygon).contains(footprint)) collided_lights.insert(light.lane_connector_id);
+    if (light.polygon->contains(footprint)) collided_lights.insert(light.lane_connector_id);
   std::vector<std::vector<EgoState>> proposals;
   for (double offset : kLateralOffsets) {
     const DiscretePath path = offset == 0 ? centerline : centerline.parallel(offset);
