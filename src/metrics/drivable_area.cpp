@@ -22,13 +22,18 @@ DrivableAreaMap::DrivableAreaMap(const Map& map, Vec2 center, double radius) {
 }
 
 void DrivableAreaMap::add(MapId id, DrivableLayer layer, const Ring& ring) {
-  Geometry geometry = Geometry::polygon(ring);  // validates the ring
-  polygons_.push_back({id, layer, PreparedGeometry(std::move(geometry)), IndexedRing(ring)});
+  const size_t distinct = ring.size() - (ring.size() > 1 && ring.front() == ring.back() ? 1 : 0);
+  require(distinct >= 3, "drivable area: polygon {} has {} distinct vertices, a ring needs at least 3", id, distinct);
+  for (Vec2 p : ring)
+    require(std::isfinite(p.x) && std::isfinite(p.y), "drivable area: polygon {} has a non-finite vertex ({}, {})",
+            id, p.x, p.y);
+  polygons_.push_back({id, layer, IndexedRing(ring)});
 }
 
 bool DrivableAreaMap::Polygon::contains(Vec2 p) const {
   const RingLocation location = ring.locate(p);
-  return location == RingLocation::undecided ? geometry.contains_point(p) : location == RingLocation::interior;
+  if (location != RingLocation::undecided) return location == RingLocation::interior;
+  return Geometry::polygon(ring.closed_ring()).contains_point(p);
 }
 
 std::vector<size_t> DrivableAreaMap::containing(Vec2 p) const {

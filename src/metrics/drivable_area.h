@@ -19,9 +19,10 @@ class DrivableAreaMap {
   struct Polygon {
     MapId id = kNoId;  // the map object's id: the polygon's token
     DrivableLayer layer = DrivableLayer::roadblock;
-    PreparedGeometry geometry;
-    IndexedRing ring;  // the same shell, for the fast path of contains()
-    bool contains(Vec2 p) const;  // strict interior, GEOS's answer
+    IndexedRing ring;
+    // Strict interior, GEOS's answer: decided by ray crossing, and by a GEOS polygon built for
+    // the query where that cannot decide (a point within rounding of an edge, which is rare).
+    bool contains(Vec2 p) const;
   };
 
   DrivableAreaMap() = default;

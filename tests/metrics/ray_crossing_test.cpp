@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "geometry/geos.h"
+#include "metrics/drivable_area.h"
 
 namespace sgdrive {
 namespace {
@@ -41,6 +42,11 @@ TEST(RayCrossing, PointOnASlantedEdgeIsLeftToGeos) {
   EXPECT_EQ(IndexedRing(triangle).locate({1.5, 0.5}), L::undecided);
   EXPECT_FALSE(Geometry::polygon(triangle).contains_point({1.5, 0.5}));
   EXPECT_EQ(IndexedRing(triangle).locate({1, 1}), L::interior);
+  // A drivable-area polygon asks GEOS in that case, and only then.
+  const DrivableAreaMap::Polygon lane{7, DrivableLayer::lane, IndexedRing(triangle)};
+  EXPECT_FALSE(lane.contains({1.5, 0.5}));
+  EXPECT_TRUE(lane.contains({1, 1}));
+  EXPECT_FALSE(lane.contains({3, 1}));  // a vertex: the filter's own "boundary"
 }
 
 TEST(RayCrossing, AgreesWithGeosOnACurvedLane) {
