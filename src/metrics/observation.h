@@ -55,6 +55,7 @@ class OccupancyMap {
   bool is_red_light(size_t i) const { return i >= objects_.size(); }
   // Entry i's polygon, built on each call: the metrics need it only for contacts, which are rare.
   Geometry polygon(size_t i) const;
+  const Quad& corners(size_t i) const { return object_corners_.at(i); }  // an object's box (FL, RL, RR, FR)
   const Bounds& bounds(size_t i) const { return bounds_[i]; }
   // Entries whose polygon intersects the quadrilateral `footprint` (an ego box's corners, FL, RL,
   // RR, FR; touching counts, navsim.md §12), ascending, as GEOS decides. Boxes are tested by

@@ -124,11 +124,17 @@ Leader find_leader(const DiscretePath& path, double progress, const SE2& pose,
   bool found = false;
   Leader best{path.length(), 0, ego_vehicle::kHalfLength};
   double best_distance = 0;
-  std::optional<Geometry> footprint;  // built only when something is ahead
+  const Quad footprint = ego_vehicle::footprint(pose).corners();
+  std::optional<Geometry> footprint_polygon;  // built only when a red light is ahead
   for (const CorridorEntry& entry : entries) {
     if (entry.progress <= progress) continue;
-    if (!footprint) footprint = Geometry::from_box(ego_vehicle::footprint(pose));
-    const double distance = footprint->distance(entry.polygon);
+    double distance = 0;
+    if (map.is_red_light(entry.index)) {
+      if (!footprint_polygon) footprint_polygon = Geometry::polygon(Ring(footprint.begin(), footprint.end()));
+      distance = footprint_polygon->distance(entry.polygon);
+    } else {
+      distance = quad_distance(footprint, map.corners(entry.index));  // GEOS's distance, bit for bit
+    }
     if (found && distance >= best_distance) continue;
     found = true;
     best_distance = distance;

@@ -74,5 +74,25 @@ TEST(ConvexIntersection, AgreesWithGeos) {
   EXPECT_GT(intersecting, kPairs / 10);
 }
 
+// Bit for bit GEOS's distance, for boxes apart, touching and overlapping, at UTM-like and small
+// coordinates.
+TEST(ConvexIntersection, DistanceIsGeosToTheBit) {
+  Rng rng(5);
+  int apart = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const Vec2 origin = i % 2 ? Vec2{664123.25, 3997456.5} : Vec2{0, 0};
+    const OrientedBox a{SE2(origin + Vec2{rng.uniform(-5, 5), rng.uniform(-5, 5)}, rng.uniform(-M_PI, M_PI)),
+                        rng.uniform(0.3, 15), rng.uniform(0.3, 3)};
+    const OrientedBox b{SE2(a.center.position() + Vec2{rng.uniform(-25, 25), rng.uniform(-25, 25)},
+                            i % 7 == 0 ? a.center.heading : rng.uniform(-M_PI, M_PI)),
+                        rng.uniform(0.3, 15), rng.uniform(0.3, 3)};
+    const Quad qa = a.corners(), qb = b.corners();
+    const double geos = Geometry::polygon(Ring(qa.begin(), qa.end())).distance(Geometry::polygon(Ring(qb.begin(), qb.end())));
+    EXPECT_EQ(quad_distance(qa, qb), geos) << i;
+    apart += geos > 0;
+  }
+  EXPECT_GT(apart, 10000);
+}
+
 }  // namespace
 }  // namespace sgdrive
