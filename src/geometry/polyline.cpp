@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "common/error.h"
+#include "geometry/geos_distance.h"
 
 namespace sgdrive {
 namespace {
@@ -19,22 +20,6 @@ double distance_to_box(const Bounds& b, Vec2 p) {
   const double dx = std::max({b.min_x - p.x, 0.0, p.x - b.max_x});
   const double dy = std::max({b.min_y - p.y, 0.0, p.y - b.max_y});
   return std::hypot(dx, dy);
-}
-
-// GEOS's Distance::pointToSegment, operation for operation, so that a threshold on it decides as
-// Shapely's distance does.
-double geos_point_to_segment(Vec2 p, Vec2 a, Vec2 b) {
-  auto point_distance = [](Vec2 u, Vec2 v) {
-    const double dx = u.x - v.x, dy = u.y - v.y;
-    return std::sqrt(dx * dx + dy * dy);
-  };
-  if (a == b) return point_distance(p, a);
-  const double len2 = (b.x - a.x) * (b.x - a.x) + (b.y - a.y) * (b.y - a.y);
-  const double r = ((p.x - a.x) * (b.x - a.x) + (p.y - a.y) * (b.y - a.y)) / len2;
-  if (r <= 0.0) return point_distance(p, a);
-  if (r >= 1.0) return point_distance(p, b);
-  const double s = ((a.y - p.y) * (b.x - a.x) - (a.x - p.x) * (b.y - a.y)) / len2;
-  return std::fabs(s) * std::sqrt(len2);
 }
 
 }  // namespace
