@@ -14,13 +14,15 @@ namespace {
 constexpr size_t kMinSegmentsForTree = 16;
 constexpr uint32_t kSegmentsPerLeaf = 8;
 
-// Distance from p to an axis-aligned box (0 inside): a lower bound on the distance to any
-// segment inside it.
-double distance_to_box(const Bounds& b, Vec2 p) {
+// Squared distance from p to an axis-aligned box (0 inside): a lower bound on the squared
+// distance to any segment inside it. Squared, the tree's pruning needs no square roots.
+double squared_distance_to_box(const Bounds& b, Vec2 p) {
   const double dx = std::max({b.min_x - p.x, 0.0, p.x - b.max_x});
   const double dy = std::max({b.min_y - p.y, 0.0, p.y - b.max_y});
-  return std::hypot(dx, dy);
+  return dx * dx + dy * dy;
 }
+
+double squared(double v) { return v * v; }
 
 }  // namespace
 
@@ -114,13 +116,14 @@ void Polyline::search_tree(uint32_t index, Vec2 p, double slack, PolylineProject
     for (uint32_t i = node.first; i < node.last; ++i) consider_segment(i, p, best);
     return;
   }
-  const double near_left = distance_to_box(tree_[node.child].box, p);
-  const double near_right = distance_to_box(tree_[node.child + 1].box, p);
+  const double near_left = squared_distance_to_box(tree_[node.child].box, p);
+  const double near_right = squared_distance_to_box(tree_[node.child + 1].box, p);
   const uint32_t first = near_left <= near_right ? node.child : node.child + 1;
   const uint32_t second = first == node.child ? node.child + 1 : node.child;
   const double first_bound = std::min(near_left, near_right), second_bound = std::max(near_left, near_right);
-  if (first_bound - slack <= best.distance) search_tree(first, p, slack, best);
-  if (second_bound - slack <= best.distance) search_tree(second, p, slack, best);
+  // box distance − slack ≤ best ⇔ box distance² ≤ (best + slack)², both sides non-negative.
+  if (first_bound <= squared(best.distance + slack)) search_tree(first, p, slack, best);
+  if (second_bound <= squared(best.distance + slack)) search_tree(second, p, slack, best);
 }
 
 // Rounding of a distance to a segment is a few ulps of the coordinates' magnitude; 1e-9 relative
@@ -149,7 +152,7 @@ bool Polyline::segment_within(size_t i, Vec2 p, double radius) const {
 // farther than `bound` (the radius plus the rounding slack).
 bool Polyline::any_within(uint32_t index, Vec2 p, double bound, double radius) const {
   const SegmentNode& node = tree_[index];
-  if (distance_to_box(node.box, p) > bound) return false;
+  if (squared_distance_to_box(node.box, p) > squared(bound)) return false;
   if (node.child == 0) {
     for (uint32_t i = node.first; i < node.last; ++i)
       if (segment_within(i, p, radius)) return true;

@@ -30,9 +30,7 @@ void DrivableAreaMap::add(MapId id, DrivableLayer layer, const Ring& ring) {
   polygons_.push_back({id, layer, IndexedRing(ring)});
 }
 
-bool DrivableAreaMap::Polygon::contains(Vec2 p) const {
-  const RingLocation location = ring.locate(p);
-  if (location != RingLocation::undecided) return location == RingLocation::interior;
+bool DrivableAreaMap::Polygon::contains_by_geos(Vec2 p) const {
   return Geometry::polygon(ring.closed_ring()).contains_point(p);
 }
 

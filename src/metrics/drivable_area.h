@@ -22,7 +22,11 @@ class DrivableAreaMap {
     IndexedRing ring;
     // Strict interior, GEOS's answer: decided by ray crossing, and by a GEOS polygon built for
     // the query where that cannot decide (a point within rounding of an edge, which is rare).
-    bool contains(Vec2 p) const;
+    bool contains(Vec2 p) const {
+      const RingLocation location = ring.locate(p);
+      return location == RingLocation::undecided ? contains_by_geos(p) : location == RingLocation::interior;
+    }
+    bool contains_by_geos(Vec2 p) const;
   };
 
   DrivableAreaMap() = default;

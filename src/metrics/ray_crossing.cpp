@@ -64,8 +64,7 @@ size_t IndexedRing::bucket(double y) const {
   return size_t(std::clamp(b, 0.0, double(bucket_start_.size() - 2)));
 }
 
-RingLocation IndexedRing::locate(Vec2 p) const {
-  if (!bounds_.contains(p)) return RingLocation::exterior;
+RingLocation IndexedRing::locate_within_bounds(Vec2 p) const {
   int crossings = 0;
   const size_t b = bucket(p.y);
   for (uint32_t k = bucket_start_[b]; k < bucket_start_[b + 1]; ++k) {

@@ -24,10 +24,13 @@ class IndexedRing {
 
   const Ring& closed_ring() const { return ring_; }
   const Bounds& bounds() const { return bounds_; }
-  RingLocation locate(Vec2 p) const;
+  RingLocation locate(Vec2 p) const {  // inline: most queries end at the bounds
+    return bounds_.contains(p) ? locate_within_bounds(p) : RingLocation::exterior;
+  }
 
  private:
   size_t bucket(double y) const;
+  RingLocation locate_within_bounds(Vec2 p) const;
 
   Ring ring_;  // edge i runs from ring_[i] to ring_[i + 1]
   Bounds bounds_;
