@@ -1,0 +1,521 @@
+#include "navsim/pickle.h"
+
+#include <algorithm>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <unordered_map>
+
+#include "common/error.h"
+
+namespace sgdrive::pickle {
+namespace {
+
+Value make(Value::Kind kind) {
+  Value v;
+  v.kind = kind;
+  return v;
+}
+
+Value make_text(Value::Kind kind, std::string text) {
+  Value v = make(kind);
+  v.text = std::move(text);
+  return v;
+}
+
+Value make_items(Value::Kind kind, std::vector<Value> items) {
+  Value v = make(kind);
+  v.items = std::make_shared<std::vector<Value>>(std::move(items));
+  return v;
+}
+
+// numpy's element size of a type string such as "<f8", "|b1", "<U3" (4 bytes per character).
+int64_t item_size(const std::string& dtype) {
+  if (dtype.size() < 3) return -1;
+  const char code = dtype[1];
+  const int64_t n = std::stoll(dtype.substr(2));
+  return code == 'U' ? 4 * n : n;
+}
+
+// The type string with numpy's byte order for numpy.dtype's first argument ("f8", "b1", "U2",
+// "O8"): little-endian "<" for multi-byte numbers and unicode, "|" where order does not apply
+// (one-byte types, bytes, void, objects). Decided here rather than by the BUILD that follows, so
+// that every memoised reference to the dtype agrees.
+std::string dtype_string(const std::string& type, size_t at, const std::string& file) {
+  if (type.size() < 2 || type.size() > 8 || std::string("biufcmMOSUV").find(type[0]) == std::string::npos ||
+      type.find_first_not_of("0123456789", 1) != std::string::npos)
+    fail("{}: byte {}: dtype '{}' is not supported", file, at, type);
+  if (type[0] == 'O') return "|O";
+  const bool unordered = type[0] == 'S' || type[0] == 'V' || (type[0] != 'U' && type.substr(1) == "1");
+  return (unordered ? "|" : "<") + type;
+}
+
+class Unpickler {
+ public:
+  Unpickler(const std::string& bytes, const std::string& file) : in_(bytes), file_(file) {}
+
+  Value run() {
+    while (true) {
+      const size_t at = pos_;
+      const uint8_t op = byte();
+      if (op == '.') {  // STOP
+        require(!stack_.empty() && marks_.empty(), "{}: byte {}: STOP with an empty stack or an open mark", file_, at);
+        return pop(at);
+      }
+      step(op, at);
+    }
+  }
+
+ private:
+  template <typename... Args>
+  [[noreturn]] void error(size_t at, fmt::format_string<Args...> format, Args&&... args) const {
+    fail("{}: byte {}: {}", file_, at, fmt::format(format, std::forward<Args>(args)...));
+  }
+
+  void need(size_t n) const {
+    if (n > in_.size() - pos_) error(pos_, "truncated: {} more bytes needed, {} left", n, in_.size() - pos_);
+  }
+  uint8_t byte() {
+    need(1);
+    return uint8_t(in_[pos_++]);
+  }
+  uint64_t little(size_t n) {  // unsigned little-endian integer of n bytes
+    need(n);
+    uint64_t v = 0;
+    for (size_t i = 0; i < n; ++i) v |= uint64_t(uint8_t(in_[pos_ + i])) << (8 * i);
+    pos_ += n;
+    return v;
+  }
+  std::string take(uint64_t n) {
+    need(n);
+    std::string s = in_.substr(pos_, n);
+    pos_ += n;
+    return s;
+  }
+  std::string line() {
+    const size_t end = in_.find('\n', pos_);
+    if (end == std::string::npos) error(pos_, "truncated: a line without its newline");
+    std::string s = in_.substr(pos_, end - pos_);
+    pos_ = end + 1;
+    return s;
+  }
+
+  Value pop(size_t at) {
+    if (stack_.empty() || (!marks_.empty() && stack_.size() == marks_.back())) error(at, "pop from an empty stack");
+    Value v = std::move(stack_.back());
+    stack_.pop_back();
+    return v;
+  }
+  Value& top(size_t at) {
+    if (stack_.empty()) error(at, "the stack is empty");
+    return stack_.back();
+  }
+  std::vector<Value> pop_mark(size_t at) {
+    if (marks_.empty()) error(at, "no mark to pop to");
+    const size_t start = marks_.back();
+    marks_.pop_back();
+    std::vector<Value> items(std::make_move_iterator(stack_.begin() + long(start)), std::make_move_iterator(stack_.end()));
+    stack_.resize(start);
+    return items;
+  }
+  void put(uint64_t index, size_t at) { memo_[index] = top(at); }
+  Value get(uint64_t index, size_t at) {
+    auto it = memo_.find(index);
+    if (it == memo_.end()) error(at, "memo entry {} was never stored", index);
+    return it->second;
+  }
+
+  // Nesting. What Python's pickler writes completes a container before it stores it in another,
+  // except for self-referencing structures, which OpenScene's logs do not have. So a container,
+  // once stored, is sealed: appending to it is an error, and its depth is final. That bounds the
+  // nesting (and the recursion of destroying it) and rules out cycles.
+  static constexpr int kMaxDepth = 64;
+
+  static const void* container(const Value& v) {
+    if (v.items) return v.items.get();
+    if (v.entries) return v.entries.get();
+    return nullptr;
+  }
+  int depth(const Value& v) const {  // of a sealed container or a scalar
+    const void* c = container(v);
+    if (c == nullptr) return 0;
+    auto it = sealed_.find(c);
+    return it == sealed_.end() ? 1 : it->second;
+  }
+  // Seals `child` as it goes into a container; its children are sealed already.
+  void seal(const Value& child, size_t at) {
+    const void* c = container(child);
+    if (c == nullptr || sealed_.count(c)) return;
+    int d = 1;
+    if (child.items)
+      for (const Value& v : *child.items) d = std::max(d, depth(v) + 1);
+    if (child.entries)
+      for (const auto& [k, v] : *child.entries) d = std::max({d, depth(k) + 1, depth(v) + 1});
+    if (d > kMaxDepth) error(at, "containers nested deeper than {}", kMaxDepth);
+    sealed_.emplace(c, d);
+  }
+  void check_open(const Value& target, size_t at) {
+    if (sealed_.count(container(target)))
+      error(at, "a container changed after it was stored in another (recursive structures are not read)");
+  }
+  Value tuple(std::vector<Value> items, size_t at) {
+    for (const Value& v : items) seal(v, at);
+    return make_items(Value::Kind::tuple, std::move(items));
+  }
+
+  void append(Value& list, std::vector<Value> items, size_t at) {
+    if (!list.is(Value::Kind::list)) error(at, "append to a {}", kind_name(list.kind));
+    check_open(list, at);
+    for (Value& v : items) {
+      if (container(v) == container(list)) error(at, "a list appended to itself");
+      seal(v, at);
+      list.items->push_back(std::move(v));
+    }
+  }
+  void set_items(Value& dict, std::vector<Value> items, size_t at) {
+    if (!dict.is(Value::Kind::dict)) error(at, "setitem on a {}", kind_name(dict.kind));
+    if (items.size() % 2) error(at, "an odd number of items for a dict");
+    check_open(dict, at);
+    for (size_t i = 0; i < items.size(); i += 2) {
+      for (const Value* v : {&items[i], &items[i + 1]}) {
+        if (container(*v) == container(dict)) error(at, "a dict stored in itself");
+        seal(*v, at);
+      }
+      dict.entries->emplace_back(std::move(items[i]), std::move(items[i + 1]));
+    }
+  }
+
+  Value integer(int64_t v) {
+    Value r = make(Value::Kind::integer);
+    r.integer = v;
+    return r;
+  }
+  Value long_integer(uint64_t n, size_t at) {  // two's complement, little-endian, n bytes
+    if (n > 8) error(at, "an integer of {} bytes does not fit 64 bits", n);
+    if (n == 0) return integer(0);
+    uint64_t v = little(n);
+    if (n < 8 && (v >> (8 * n - 1)) & 1) v |= ~uint64_t(0) << (8 * n);  // sign-extend
+    return integer(int64_t(v));
+  }
+
+  Value global(std::string module, std::string name, size_t at) {
+    static const char* const kAllowed[] = {
+        "numpy.core.multiarray._reconstruct", "numpy._core.multiarray._reconstruct", "numpy.ndarray",
+        "numpy.dtype", "numpy.core.multiarray.scalar", "numpy._core.multiarray.scalar",
+        "numpy.core.numeric._frombuffer", "numpy._core.numeric._frombuffer", "_codecs.encode"};
+    const std::string full = module + "." + name;
+    for (const char* allowed : kAllowed)
+      if (full == allowed) return make_text(Value::Kind::global, full);
+    error(at, "global '{}' is not allowed (only numpy arrays, dtypes and scalars)", full);
+  }
+
+  bool ends_with(const std::string& s, const char* suffix) const {
+    const size_t n = std::strlen(suffix);
+    return s.size() >= n && s.compare(s.size() - n, n, suffix) == 0;
+  }
+
+  Value array_from(const std::string& dtype, std::vector<int64_t> shape, std::string data, size_t at) {
+    Value v = make(Value::Kind::array);
+    v.array = std::make_shared<Array>();
+    v.array->dtype = dtype;
+    v.array->shape = std::move(shape);
+    const int64_t size = v.array->size();
+    if (size < 0) error(at, "an array shape with a negative or overflowing size");
+    if (dtype == "|O") error(at, "an object array needs its elements, not a buffer");
+    const int64_t width = item_size(dtype);
+    if (width <= 0 || size > int64_t(data.size()) || int64_t(data.size()) != size * width)
+      error(at, "array data of {} bytes for {} elements of '{}'", data.size(), size, dtype);
+    v.array->data = std::move(data);
+    return v;
+  }
+
+  std::vector<int64_t> shape_of(const Value& v, size_t at) {
+    if (!v.is(Value::Kind::tuple)) error(at, "an array shape must be a tuple, found {}", kind_name(v.kind));
+    std::vector<int64_t> shape;
+    for (const Value& d : *v.items) {
+      if (!d.is(Value::Kind::integer) || d.integer < 0) error(at, "an array dimension must be a non-negative int");
+      shape.push_back(d.integer);
+    }
+    return shape;
+  }
+
+  // A numpy scalar: numpy.core.multiarray.scalar(dtype, raw bytes).
+  Value scalar(const Value& dtype, const Value& raw, size_t at) {
+    if (!dtype.is(Value::Kind::dtype) || !raw.is(Value::Kind::bytes)) error(at, "a numpy scalar needs a dtype and bytes");
+    const std::string& t = dtype.text;
+    if (item_size(t) != int64_t(raw.text.size())) error(at, "a '{}' scalar of {} bytes", t, raw.text.size());
+    if (t[0] == '>') error(at, "big-endian scalar '{}' is not supported", t);
+    auto bits = [&] {
+      uint64_t v = 0;
+      std::memcpy(&v, raw.text.data(), raw.text.size());
+      return v;
+    };
+    if (t == "<f8" || t == "<f4") {
+      Value r = make(Value::Kind::real);
+      if (t == "<f8") std::memcpy(&r.real, raw.text.data(), 8);
+      else {
+        float f;
+        std::memcpy(&f, raw.text.data(), 4);
+        r.real = f;
+      }
+      return r;
+    }
+    if (t == "|b1") {
+      Value r = make(Value::Kind::boolean);
+      r.boolean = raw.text[0] != 0;
+      return r;
+    }
+    if (t[1] == 'i' || t[1] == 'u') {
+      uint64_t v = bits();
+      const size_t n = raw.text.size();
+      if (t[1] == 'i' && n < 8 && (v >> (8 * n - 1)) & 1) v |= ~uint64_t(0) << (8 * n);
+      if (t[1] == 'u' && n == 8 && (v >> 63)) error(at, "a uint64 scalar above 2^63");
+      return integer(int64_t(v));
+    }
+    error(at, "numpy scalar of type '{}' is not supported", t);
+  }
+
+  Value reduce(const Value& callable, const Value& args, size_t at) {
+    if (!callable.is(Value::Kind::global)) error(at, "REDUCE on a {}, not a global", kind_name(callable.kind));
+    if (!args.is(Value::Kind::tuple)) error(at, "REDUCE arguments must be a tuple");
+    const std::vector<Value>& a = *args.items;
+    const std::string& f = callable.text;
+    auto arg = [&](size_t i, Value::Kind kind) -> const Value& {
+      if (i >= a.size() || !a[i].is(kind)) error(at, "{}: argument {} must be a {}", f, i, kind_name(kind));
+      return a[i];
+    };
+    if (f == "_codecs.encode") {  // protocol 2's bytes: encode(text, "latin1")
+      const std::string& text = arg(0, Value::Kind::string).text;
+      if (arg(1, Value::Kind::string).text != "latin1") error(at, "_codecs.encode with encoding '{}'", a[1].text);
+      std::string out;
+      for (size_t i = 0; i < text.size(); ++i) {  // UTF-8 code points below 256 → one byte each
+        const uint8_t c = uint8_t(text[i]);
+        if (c < 0x80) out.push_back(char(c));
+        else if ((c & 0xE0) == 0xC0 && i + 1 < text.size() && c <= 0xC3) out.push_back(char(((c & 0x03) << 6) | (uint8_t(text[++i]) & 0x3F)));
+        else error(at, "_codecs.encode: a character beyond latin1");
+      }
+      return make_text(Value::Kind::bytes, out);
+    }
+    if (f == "numpy.dtype") return make_text(Value::Kind::dtype, dtype_string(arg(0, Value::Kind::string).text, at, file_));
+    if (ends_with(f, "._reconstruct")) {  // an empty ndarray, filled by BUILD
+      if (arg(0, Value::Kind::global).text != "numpy.ndarray") error(at, "_reconstruct of '{}'", a[0].text);
+      Value v = make(Value::Kind::array);
+      v.array = std::make_shared<Array>();
+      return v;
+    }
+    if (ends_with(f, ".scalar")) return scalar(arg(0, Value::Kind::dtype), a.size() > 1 ? a[1] : Value{}, at);
+    if (ends_with(f, "._frombuffer")) {  // protocol 5: _frombuffer(buffer, dtype, shape, order)
+      if (a.size() != 4 || !a[0].is(Value::Kind::bytes)) error(at, "_frombuffer(buffer, dtype, shape, order) expected");
+      if (arg(3, Value::Kind::string).text != "C") error(at, "_frombuffer in '{}' order is not supported", a[3].text);
+      return array_from(arg(1, Value::Kind::dtype).text, shape_of(a[2], at), a[0].text, at);
+    }
+    error(at, "REDUCE of '{}'", f);
+  }
+
+  // BUILD: numpy's __setstate__ of a dtype (byte order) or an array (shape, dtype, data).
+  void build(Value& target, const Value& state, size_t at) {
+    if (!state.is(Value::Kind::tuple)) error(at, "BUILD state must be a tuple");
+    const std::vector<Value>& s = *state.items;
+    if (target.is(Value::Kind::dtype)) {  // numpy's state repeats the byte order: only check it
+      if (s.size() < 2 || !s[1].is(Value::Kind::string)) error(at, "dtype state without a byte order");
+      if (s[1].text == ">") error(at, "big-endian dtype '{}' is not supported", target.text);
+      return;
+    }
+    if (!target.is(Value::Kind::array) || !target.array->shape.empty() || !target.array->dtype.empty())
+      error(at, "BUILD on a {}", kind_name(target.kind));
+    if (s.size() != 5 || !s[2].is(Value::Kind::dtype) || !s[3].is(Value::Kind::boolean))
+      error(at, "array state must be (version, shape, dtype, is_fortran, data)");
+    if (s[3].boolean) error(at, "Fortran-ordered arrays are not supported");
+    const std::vector<int64_t> shape = shape_of(s[1], at);
+    if (s[2].text == "|O") {
+      if (!s[4].is(Value::Kind::list)) error(at, "an object array's data must be a list");
+      Array& out = *target.array;
+      out.dtype = "|O";
+      out.shape = shape;
+      out.objects = *s[4].items;
+      if (out.size() != int64_t(out.objects.size())) error(at, "{} objects for an array of {} elements", out.objects.size(), out.size());
+      return;
+    }
+    if (!s[4].is(Value::Kind::bytes)) error(at, "array data must be bytes");
+    target = array_from(s[2].text, shape, s[4].text, at);
+  }
+
+  void step(uint8_t op, size_t at) {
+    using K = Value::Kind;
+    switch (op) {
+      case 0x80: {  // PROTO
+        const uint8_t v = byte();
+        if (v < 2 || v > 5) error(at, "pickle protocol {} (2 to 5 are read)", v);
+        return;
+      }
+      case 0x95: little(8); return;  // FRAME: a length hint only
+      case '(': marks_.push_back(stack_.size()); return;
+      case 'N': stack_.push_back(make(K::none)); return;
+      case 0x88: case 0x89: {
+        Value v = make(K::boolean);
+        v.boolean = op == 0x88;
+        stack_.push_back(v);
+        return;
+      }
+      case 'J': stack_.push_back(integer(int32_t(uint32_t(little(4))))); return;
+      case 'K': stack_.push_back(integer(int64_t(little(1)))); return;
+      case 'M': stack_.push_back(integer(int64_t(little(2)))); return;
+      case 0x8a: stack_.push_back(long_integer(little(1), at)); return;
+      case 0x8b: stack_.push_back(long_integer(little(4), at)); return;
+      case 'G': {  // big-endian double
+        need(8);
+        uint64_t bits = 0;
+        for (int i = 0; i < 8; ++i) bits = (bits << 8) | uint8_t(in_[pos_ + size_t(i)]);
+        pos_ += 8;
+        Value v = make(K::real);
+        std::memcpy(&v.real, &bits, 8);
+        stack_.push_back(v);
+        return;
+      }
+      case 'X': stack_.push_back(make_text(K::string, take(little(4)))); return;
+      case 0x8c: stack_.push_back(make_text(K::string, take(little(1)))); return;
+      case 0x8d: stack_.push_back(make_text(K::string, take(little(8)))); return;
+      case 'B': stack_.push_back(make_text(K::bytes, take(little(4)))); return;
+      case 'C': stack_.push_back(make_text(K::bytes, take(little(1)))); return;
+      case 0x8e: case 0x96: stack_.push_back(make_text(K::bytes, take(little(8)))); return;  // BINBYTES8, BYTEARRAY8
+      case ']': stack_.push_back(make_items(K::list, {})); return;
+      case ')': stack_.push_back(make_items(K::tuple, {})); return;
+      case '}': {
+        Value v = make(K::dict);
+        v.entries = std::make_shared<std::vector<std::pair<Value, Value>>>();
+        stack_.push_back(v);
+        return;
+      }
+      case 't': stack_.push_back(tuple(pop_mark(at), at)); return;
+      case 0x85: case 0x86: case 0x87: {  // TUPLE1..3
+        const size_t n = op - 0x84;
+        if (stack_.size() < n + (marks_.empty() ? 0 : marks_.back())) error(at, "TUPLE{} on a short stack", n);
+        std::vector<Value> items(std::make_move_iterator(stack_.end() - long(n)), std::make_move_iterator(stack_.end()));
+        stack_.resize(stack_.size() - n);
+        stack_.push_back(tuple(std::move(items), at));
+        return;
+      }
+      case 'a': {
+        Value v = pop(at);
+        append(top(at), {std::move(v)}, at);
+        return;
+      }
+      case 'e': {
+        std::vector<Value> items = pop_mark(at);
+        append(top(at), std::move(items), at);
+        return;
+      }
+      case 's': {
+        Value value = pop(at), key = pop(at);
+        set_items(top(at), {std::move(key), std::move(value)}, at);
+        return;
+      }
+      case 'u': {
+        std::vector<Value> items = pop_mark(at);
+        set_items(top(at), std::move(items), at);
+        return;
+      }
+      case 0x94: put(memo_.size(), at); return;  // MEMOIZE
+      case 'q': put(little(1), at); return;
+      case 'r': put(little(4), at); return;
+      case 'h': stack_.push_back(get(little(1), at)); return;
+      case 'j': stack_.push_back(get(little(4), at)); return;
+      case 'c': {
+        std::string module = line();
+        std::string name = line();
+        stack_.push_back(global(std::move(module), std::move(name), at));
+        return;
+      }
+      case 0x93: {  // STACK_GLOBAL
+        Value name = pop(at), module = pop(at);
+        if (!name.is(K::string) || !module.is(K::string)) error(at, "STACK_GLOBAL needs two strings");
+        stack_.push_back(global(module.text, name.text, at));
+        return;
+      }
+      case 'R': {
+        Value args = pop(at), callable = pop(at);
+        stack_.push_back(reduce(callable, args, at));
+        return;
+      }
+      case 'b': {
+        Value state = pop(at);
+        build(top(at), state, at);
+        return;
+      }
+      default:
+        error(at, "opcode 0x{:02x} is not one the restricted unpickler reads", op);
+    }
+  }
+
+  const std::string& in_;
+  const std::string& file_;
+  size_t pos_ = 0;
+  std::vector<Value> stack_;
+  std::vector<size_t> marks_;
+  std::unordered_map<uint64_t, Value> memo_;
+  std::unordered_map<const void*, int> sealed_;  // sealed containers and their depth
+};
+
+}  // namespace
+
+int64_t Array::size() const {
+  int64_t n = 1;
+  for (int64_t d : shape) {
+    if (d < 0 || (d > 0 && n > INT64_MAX / d)) return -1;
+    n *= d;
+  }
+  return n;
+}
+
+const char* kind_name(Value::Kind kind) {
+  static const char* const names[] = {"None", "bool", "int", "float", "str", "bytes", "list",
+                                      "tuple", "dict", "ndarray", "global", "dtype"};
+  return names[int(kind)];
+}
+
+const std::string& Value::as_string(const std::string& what) const {
+  require(kind == Kind::string, "{}: expected a str, found {}", what, kind_name(kind));
+  return text;
+}
+int64_t Value::as_int(const std::string& what) const {
+  require(kind == Kind::integer, "{}: expected an int, found {}", what, kind_name(kind));
+  return integer;
+}
+double Value::as_double(const std::string& what) const {
+  if (kind == Kind::real) return real;
+  if (kind == Kind::integer) return double(integer);
+  require(kind == Kind::boolean, "{}: expected a number, found {}", what, kind_name(kind));
+  return boolean ? 1 : 0;
+}
+const std::vector<Value>& Value::as_items(const std::string& what) const {
+  require(kind == Kind::list || kind == Kind::tuple, "{}: expected a list or tuple, found {}", what, kind_name(kind));
+  return *items;
+}
+const Array& Value::as_array(const std::string& what) const {
+  require(kind == Kind::array, "{}: expected an ndarray, found {}", what, kind_name(kind));
+  return *array;
+}
+const Value* Value::find(const std::string& key) const {
+  if (kind != Kind::dict) return nullptr;
+  for (const auto& [k, v] : *entries)
+    if (k.kind == Kind::string && k.text == key) return &v;
+  return nullptr;
+}
+const Value& Value::at(const std::string& key) const {
+  require(kind == Kind::dict, "key '{}': expected a dict, found {}", key, kind_name(kind));
+  const Value* v = find(key);
+  require(v != nullptr, "key '{}' is missing", key);
+  return *v;
+}
+
+Value load(const std::string& bytes, const std::string& file) { return Unpickler(bytes, file).run(); }
+
+Value load_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  require(bool(in), "{}: cannot open", path);
+  std::ostringstream contents;
+  contents << in.rdbuf();
+  return load(contents.str(), path);
+}
+
+}  // namespace sgdrive::pickle
