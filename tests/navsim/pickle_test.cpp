@@ -10,6 +10,7 @@
 #include <fstream>
 
 #include "common/error.h"
+#include "corruption.h"
 
 namespace sgdrive::pickle {
 namespace {
@@ -140,23 +141,15 @@ TEST(Pickle, CorruptedPicklesFailCleanly) {
   std::ifstream in(fixtures() / "frame2.pkl", std::ios::binary);
   const std::string good((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   int errors = 0, loaded = 0;
-  auto attempt = [&](const std::string& bytes) {
+  const int attempts = for_each_corruption(good, 12345, 5000, [&](const std::string& bytes) {
     try {
       load(bytes, "corrupt.pkl");
       ++loaded;
     } catch (const Error&) {
       ++errors;
     }
-  };
-  for (size_t n = 0; n < good.size(); ++n) attempt(good.substr(0, n));
-  uint64_t state = 12345;
-  for (int i = 0; i < 5000; ++i) {
-    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
-    std::string bytes = good;
-    bytes[(state >> 33) % bytes.size()] = char(state >> 13);
-    attempt(bytes);
-  }
-  EXPECT_EQ(loaded + errors, int(good.size()) + 5000);
+  });
+  EXPECT_EQ(loaded + errors, attempts);
   EXPECT_GE(errors, int(good.size()));  // no truncation loads
 }
 
