@@ -2,10 +2,9 @@
 
 #include <algorithm>
 #include <cstring>
-#include <fstream>
-#include <sstream>
 #include <unordered_map>
 
+#include "common/atomic_file.h"
 #include "common/error.h"
 
 namespace sgdrive::pickle {
@@ -511,11 +510,7 @@ const Value& Value::at(const std::string& key) const {
 Value load(const std::string& bytes, const std::string& file) { return Unpickler(bytes, file).run(); }
 
 Value load_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  require(bool(in), "{}: cannot open", path);
-  std::ostringstream contents;
-  contents << in.rdbuf();
-  return load(contents.str(), path);
+  return load(read_file(path), path);
 }
 
 }  // namespace sgdrive::pickle

@@ -10,7 +10,7 @@
 #include <map>
 
 #include "common/error.h"
-#include "corruption.h"
+#include "fixtures.h"
 
 namespace sgdrive {
 namespace {
@@ -52,18 +52,14 @@ blobs = {
   'truncated': header()[:6],
   'trailing': header() + wkb(1, struct.pack('<2d', 1, 2)) + b'xx',
 }
-with open(sys.argv[1], 'w') as f:
+with open(sys.argv[1] + '/blobs.txt', 'w') as f:
     for name, blob in blobs.items():
         f.write(name + ' ' + blob.hex() + '\n')
 )";
 
 std::map<std::string, std::string> blobs() {
   static const std::map<std::string, std::string> all = [] {
-    const fs::path dir = fs::temp_directory_path() / ("sgdrive-gpkg-" + std::to_string(::getpid()));
-    fs::create_directories(dir);
-    std::ofstream(dir / "make.py") << kScript;
-    const std::string command = "/usr/bin/python3 " + (dir / "make.py").string() + " " + (dir / "blobs.txt").string();
-    if (std::system(command.c_str()) != 0) ADD_FAILURE() << "the fixture script failed";
+    const fs::path dir = python_fixtures("gpkg", kScript);
     std::map<std::string, std::string> out;
     std::ifstream in(dir / "blobs.txt");
     std::string name, hex;
@@ -132,15 +128,7 @@ TEST(GeoPackageGeometry, CorruptBlobsNameWhereAndWhat) {
 
 // Every truncation and thousands of single-byte corruptions load or give sgdrive's Error.
 TEST(GeoPackageGeometry, CorruptedBlobsFailCleanly) {
-  int outcomes = 0;
-  const int attempts = for_each_corruption(blobs().at("multipolygon"), 99, 5000, [&](const std::string& bytes) {
-    try {
-      parse_gpkg_geometry(bytes, "corrupt");
-    } catch (const Error&) {
-    }
-    ++outcomes;
-  });
-  EXPECT_EQ(outcomes, attempts);
+  expect_clean_failures(blobs().at("multipolygon"), 99, 5000, [](const std::string& bytes) { parse_gpkg_geometry(bytes, "corrupt"); });
 }
 
 }  // namespace

@@ -10,7 +10,7 @@
 #include <fstream>
 
 #include "common/error.h"
-#include "corruption.h"
+#include "fixtures.h"
 
 namespace sgdrive::pickle {
 namespace {
@@ -39,15 +39,7 @@ for protocol in (2, 4, 5):
 )";
 
 fs::path fixtures() {
-  static const fs::path dir = [] {
-    fs::path d = fs::temp_directory_path() / ("sgdrive-pickle-" + std::to_string(::getpid()));
-    fs::create_directories(d);
-    std::ofstream(d / "make.py") << kFixtureScript;
-    const std::string command = "/usr/bin/python3 " +  // Debian's, where python3-numpy installs
-                                 (d / "make.py").string() + " " + d.string();
-    if (std::system(command.c_str()) != 0) ADD_FAILURE() << "the fixture script failed (python3 with numpy needed)";
-    return d;
-  }();
+  static const fs::path dir = python_fixtures("pickle", kFixtureScript);
   return dir;
 }
 
@@ -140,16 +132,7 @@ TEST(Pickle, NestingIsBoundedAndCyclesRefused) {
 TEST(Pickle, CorruptedPicklesFailCleanly) {
   std::ifstream in(fixtures() / "frame2.pkl", std::ios::binary);
   const std::string good((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  int errors = 0, loaded = 0;
-  const int attempts = for_each_corruption(good, 12345, 5000, [&](const std::string& bytes) {
-    try {
-      load(bytes, "corrupt.pkl");
-      ++loaded;
-    } catch (const Error&) {
-      ++errors;
-    }
-  });
-  EXPECT_EQ(loaded + errors, attempts);
+  const int errors = expect_clean_failures(good, 12345, 5000, [](const std::string& bytes) { load(bytes, "corrupt.pkl"); });
   EXPECT_GE(errors, int(good.size()));  // no truncation loads
 }
 
