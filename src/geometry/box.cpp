@@ -5,7 +5,7 @@
 
 namespace sgdrive {
 
-std::array<Vec2, 4> OrientedBox::corners() const {
+Quad OrientedBox::corners() const {
   const Vec2 forward = center.forward();  // left() is its perpendicular: one sin/cos, not two
   Vec2 f = forward * (length / 2), l = forward.perp() * (width / 2), c = center.position();
   return {c + f + l, c - f + l, c - f - l, c + f - l};

@@ -7,13 +7,15 @@
 
 namespace sgdrive {
 
+using Quad = std::array<Vec2, 4>;  // a four-vertex ring without its closing vertex
+
 struct OrientedBox {
   SE2 center;          // box centre and heading
   double length = 0;   // along heading
   double width = 0;    // across
 
   // Corners in NAVSIM's order: front-left, rear-left, rear-right, front-right.
-  std::array<Vec2, 4> corners() const;
+  Quad corners() const;
   // Closed test (boundary counts as inside).
   bool contains(Vec2 p) const;
   // Separating-axis test; touching counts as overlapping.

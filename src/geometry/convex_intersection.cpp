@@ -51,6 +51,12 @@ Interval projection(const Quad& q, Vec2 axis) {
 
 }  // namespace
 
+Bounds quad_bounds(const Quad& q) {
+  Bounds b;
+  for (Vec2 p : q) b.extend(p);
+  return b;
+}
+
 QuadOverlap separating_axes(const Quad& a, const Quad& b) {
   // At coordinates of magnitude M the edges are exact or off by ulps of M; a projection is off by
   // a few ulps of M·|axis|, and an axis off by ulps of M moves a gap between points d metres apart
@@ -74,12 +80,12 @@ QuadOverlap separating_axes(const Quad& a, const Quad& b) {
 bool quads_intersect(const Quad& a, const Quad& b) {
   const QuadOverlap overlap = separating_axes(a, b);
   if (overlap != QuadOverlap::undecided) return overlap == QuadOverlap::intersecting;
-  return Geometry::polygon(Ring(a.begin(), a.end())).intersects(Geometry::polygon(Ring(b.begin(), b.end())));
+  return Geometry::quad(a).intersects(Geometry::quad(b));
 }
 
 double quad_distance(const Quad& a, const Quad& b) {
   if (separating_axes(a, b) != QuadOverlap::disjoint)
-    return Geometry::polygon(Ring(a.begin(), a.end())).distance(Geometry::polygon(Ring(b.begin(), b.end())));
+    return Geometry::quad(a).distance(Geometry::quad(b));
   double distance = std::numeric_limits<double>::infinity();
   for (size_t i = 0; i < 4; ++i)
     for (size_t j = 0; j < 4; ++j)

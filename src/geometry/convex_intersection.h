@@ -4,13 +4,12 @@
 // and every box near it, at every step of every proposal.
 #pragma once
 
-#include <array>
-
-#include "geometry/se2.h"
+#include "geometry/box.h"
+#include "geometry/polygon.h"
 
 namespace sgdrive {
 
-using Quad = std::array<Vec2, 4>;  // a ring without its closing vertex, e.g. OrientedBox::corners()
+Bounds quad_bounds(const Quad& q);
 
 enum class QuadOverlap { disjoint, intersecting, undecided };
 

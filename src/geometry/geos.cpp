@@ -206,10 +206,9 @@ Geometry Geometry::polygon(const Ring& shell, const std::vector<Ring>& holes) {
                         "polygon"));
 }
 
-Geometry Geometry::from_box(const OrientedBox& box) {
-  auto c = box.corners();
-  return polygon(Ring(c.begin(), c.end()));
-}
+Geometry Geometry::from_box(const OrientedBox& box) { return quad(box.corners()); }
+
+Geometry Geometry::quad(const Quad& ring) { return polygon(Ring(ring.begin(), ring.end())); }
 
 Geometry Geometry::rectangle(const Bounds& b) {
   require(b.valid(), "rectangle: invalid bounds [{}, {}] x [{}, {}]", b.min_x, b.max_x, b.min_y, b.max_y);

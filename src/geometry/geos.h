@@ -50,6 +50,7 @@ class Geometry {
   static Geometry polygon(const Ring& shell, const std::vector<Ring>& holes = {});
   // Ring FL -> RL -> RR -> FR -> FL (navsim.md §3.3), as NAVSIM builds agent and ego polygons.
   static Geometry from_box(const OrientedBox& box);
+  static Geometry quad(const Quad& ring);  // the polygon of a four-vertex ring, e.g. box corners
   static Geometry rectangle(const Bounds& bounds);  // axis-aligned polygon
   static Geometry linestring(const std::vector<Vec2>& points);
   static Geometry point(Vec2 p);

@@ -39,9 +39,7 @@ OccupancyMap::OccupancyMap(std::vector<WorldObject> objects, std::vector<RedLigh
   for (const WorldObject& o : objects_) {
     tokens_.push_back(o.token);
     object_corners_.push_back(o.box.corners());
-    Bounds bounds;
-    for (Vec2 corner : object_corners_.back()) bounds.extend(corner);
-    bounds_.push_back(bounds);
+    bounds_.push_back(quad_bounds(object_corners_.back()));
   }
   for (const RedLight& light : red_lights_) {
     tokens_.push_back("red_light_" + std::to_string(light.lane_connector_id));
@@ -51,13 +49,12 @@ OccupancyMap::OccupancyMap(std::vector<WorldObject> objects, std::vector<RedLigh
 
 Geometry OccupancyMap::polygon(size_t i) const {
   if (is_red_light(i)) return red_lights_[i - objects_.size()].polygon->clone();
-  return Geometry::polygon(Ring(object_corners_[i].begin(), object_corners_[i].end()));
+  return Geometry::quad(object_corners_[i]);
 }
 
 std::vector<size_t> OccupancyMap::intersecting(const Quad& footprint) const {
   std::vector<size_t> hits;
-  Bounds query_bounds;
-  for (Vec2 corner : footprint) query_bounds.extend(corner);
+  const Bounds query_bounds = quad_bounds(footprint);
   Geometry query;  // for red lights: built on the first whose bounds meet the footprint's
   for (size_t i = 0; i < bounds_.size(); ++i) {
     if (!bounds_[i].intersects(query_bounds)) continue;
@@ -65,7 +62,7 @@ std::vector<size_t> OccupancyMap::intersecting(const Quad& footprint) const {
       if (quads_intersect(object_corners_[i], footprint)) hits.push_back(i);
       continue;
     }
-    if (!query) query = Geometry::polygon(Ring(footprint.begin(), footprint.end()));
+    if (!query) query = Geometry::quad(footprint);
     if (red_lights_[i - objects_.size()].polygon->intersects(query)) hits.push_back(i);
   }
   return hits;

@@ -130,7 +130,7 @@ Leader find_leader(const DiscretePath& path, double progress, const SE2& pose,
     if (entry.progress <= progress) continue;
     double distance = 0;
     if (map.is_red_light(entry.index)) {
-      if (!footprint_polygon) footprint_polygon = Geometry::polygon(Ring(footprint.begin(), footprint.end()));
+      if (!footprint_polygon) footprint_polygon = Geometry::quad(footprint);
       distance = footprint_polygon->distance(entry.polygon);
     } else {
       distance = quad_distance(footprint, map.corners(entry.index));  // GEOS's distance, bit for bit

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "common/error.h"
+#include "geometry/convex_intersection.h"
 #include "scene/ego_vehicle.h"
 
 namespace sgdrive {
@@ -56,11 +57,8 @@ bool in_intersection(const std::vector<Containment>& near, unsigned point) {
   });
 }
 
-Bounds footprint_bounds(const PdmStep& step) {  // holds the corners, the centre and the rear axle
-  Bounds bounds;
-  for (Vec2 corner : step.corners) bounds.extend(corner);
-  return bounds;
-}
+// The corners' bounds hold the centre and the rear axle too.
+Bounds footprint_bounds(const PdmStep& step) { return quad_bounds(step.corners); }
 
 PdmStep footprint_step(const EgoState& state) {
   require(std::isfinite(state.x) && std::isfinite(state.y) && std::isfinite(state.heading),

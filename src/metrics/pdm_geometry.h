@@ -3,9 +3,9 @@
 // "rear axle in intersection".
 #pragma once
 
-#include <array>
 #include <vector>
 
+#include "geometry/box.h"
 #include "metrics/ego_state.h"
 #include "metrics/metric_cache.h"
 
@@ -13,7 +13,7 @@ namespace sgdrive {
 
 struct PdmStep {
   SE2 rear_axle;
-  std::array<Vec2, 4> corners;  // FL, RL, RR, FR (navsim.md §3.3)
+  Quad corners;                 // FL, RL, RR, FR (navsim.md §3.3)
   Vec2 center;                  // the box centre, NAVSIM's 5th point
   bool multiple_lanes = false;
   bool non_drivable = false;

@@ -14,7 +14,7 @@ namespace {
 Quad square(double x0, double y0, double size) { return {{{x0, y0 + size}, {x0, y0}, {x0 + size, y0}, {x0 + size, y0 + size}}}; }
 
 bool geos_intersects(const Quad& a, const Quad& b) {
-  return Geometry::polygon(Ring(a.begin(), a.end())).intersects(Geometry::polygon(Ring(b.begin(), b.end())));
+  return Geometry::quad(a).intersects(Geometry::quad(b));
 }
 
 TEST(ConvexIntersection, HandCases) {
@@ -87,7 +87,7 @@ TEST(ConvexIntersection, DistanceIsGeosToTheBit) {
                             i % 7 == 0 ? a.center.heading : rng.uniform(-M_PI, M_PI)),
                         rng.uniform(0.3, 15), rng.uniform(0.3, 3)};
     const Quad qa = a.corners(), qb = b.corners();
-    const double geos = Geometry::polygon(Ring(qa.begin(), qa.end())).distance(Geometry::polygon(Ring(qb.begin(), qb.end())));
+    const double geos = Geometry::quad(qa).distance(Geometry::quad(qb));
     EXPECT_EQ(quad_distance(qa, qb), geos) << i;
     apart += geos > 0;
   }

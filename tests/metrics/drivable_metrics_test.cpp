@@ -37,7 +37,7 @@ TEST(PdmGeometry, FootprintCornersFollowNavsimOrder) {
   expect_point(step.corners[2], 8.873, -3.1485);   // RR
   expect_point(step.corners[3], 14.049, -3.1485);  // FR
   expect_point(step.center, 11.461, -2);
-  EXPECT_NEAR(Geometry::polygon(Ring(step.corners.begin(), step.corners.end())).area(), 5.176 * 2.297, 1e-9);
+  EXPECT_NEAR(Geometry::quad(step.corners).area(), 5.176 * 2.297, 1e-9);
   // Heading +y: the front left corner is 4.049 m up and 1.1485 m to the left (−x).
   PdmStep turned = step_at(cache, 0, 0, M_PI / 2);
   expect_point(turned.corners[0], -1.1485, 4.049);
