@@ -4,38 +4,16 @@
 #include <cstring>
 
 #include "common/error.h"
+#include "navsim/byte_reader.h"
 
 namespace sgdrive {
 namespace {
 
-class Reader {
+// GeoPackage's reads on top of the shared reader: 32-bit counts, doubles.
+class Reader : public ByteReader {
  public:
-  Reader(const std::string& bytes, const std::string& where) : in_(bytes), where_(where) {}
+  Reader(const std::string& bytes, const std::string& where) : ByteReader(bytes, where, "geometry") {}
 
-  template <typename... Args>
-  [[noreturn]] void error(fmt::format_string<Args...> format, Args&&... args) const {
-    fail("{}: byte {}: {}", where_, pos_, fmt::format(format, std::forward<Args>(args)...));
-  }
-
-  size_t left() const { return in_.size() - pos_; }
-  void need(size_t n) const {
-    if (n > left()) error("truncated geometry: {} more bytes needed, {} left", n, left());
-  }
-  void skip(size_t n) {
-    need(n);
-    pos_ += n;
-  }
-  uint8_t byte() {
-    need(1);
-    return uint8_t(in_[pos_++]);
-  }
-  uint64_t unsigned_bytes(size_t n, bool little) {  // n ≤ 8 bytes in either byte order
-    need(n);
-    uint64_t v = 0;
-    for (size_t i = 0; i < n; ++i) v |= uint64_t(uint8_t(in_[pos_ + (little ? i : n - 1 - i)])) << (8 * i);
-    pos_ += n;
-    return v;
-  }
   uint32_t u32(bool little) { return uint32_t(unsigned_bytes(4, little)); }
   double f64(bool little) {
     const uint64_t bits = unsigned_bytes(8, little);
@@ -50,11 +28,6 @@ class Reader {
     if (uint64_t(n) * min_bytes > left()) error("{} {} cannot fit in the {} bytes left", n, what, left());
     return n;
   }
-
- private:
-  const std::string& in_;
-  const std::string& where_;
-  size_t pos_ = 0;
 };
 
 // One WKB geometry (recursively for the multi- forms).

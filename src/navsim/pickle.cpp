@@ -6,6 +6,7 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "navsim/byte_reader.h"
 
 namespace sgdrive::pickle {
 namespace {
@@ -39,11 +40,11 @@ int64_t item_size(const std::string& dtype) {
 // The type string with numpy's byte order for numpy.dtype's first argument ("f8", "b1", "U2",
 // "O8"): little-endian "<" for multi-byte numbers and unicode, "|" where order does not apply
 // (one-byte types, bytes, void, objects). Decided here rather than by the BUILD that follows, so
-// that every memoised reference to the dtype agrees.
-std::string dtype_string(const std::string& type, size_t at, const std::string& file) {
+// that every memoised reference to the dtype agrees. Empty for a type string not read.
+std::string dtype_string(const std::string& type) {
   if (type.size() < 2 || type.size() > 8 || std::string("biufcmMOSUV").find(type[0]) == std::string::npos ||
       type.find_first_not_of("0123456789", 1) != std::string::npos)
-    fail("{}: byte {}: dtype '{}' is not supported", file, at, type);
+    return "";
   if (type[0] == 'O') return "|O";
   const bool unordered = type[0] == 'S' || type[0] == 'V' || (type[0] != 'U' && type.substr(1) == "1");
   return (unordered ? "|" : "<") + type;
@@ -51,14 +52,14 @@ std::string dtype_string(const std::string& type, size_t at, const std::string& 
 
 class Unpickler {
  public:
-  Unpickler(const std::string& bytes, const std::string& file) : in_(bytes), file_(file) {}
+  Unpickler(const std::string& bytes, const std::string& file) : in_(bytes, file, "pickle") {}
 
   Value run() {
     while (true) {
-      const size_t at = pos_;
-      const uint8_t op = byte();
+      const size_t at = in_.position();
+      const uint8_t op = in_.byte();
       if (op == '.') {  // STOP
-        require(!stack_.empty() && marks_.empty(), "{}: byte {}: STOP with an empty stack or an open mark", file_, at);
+        if (stack_.empty() || !marks_.empty()) error(at, "STOP with an empty stack or an open mark");
         return pop(at);
       }
       step(op, at);
@@ -68,36 +69,9 @@ class Unpickler {
  private:
   template <typename... Args>
   [[noreturn]] void error(size_t at, fmt::format_string<Args...> format, Args&&... args) const {
-    fail("{}: byte {}: {}", file_, at, fmt::format(format, std::forward<Args>(args)...));
+    in_.error_at(at, format, std::forward<Args>(args)...);
   }
-
-  void need(size_t n) const {
-    if (n > in_.size() - pos_) error(pos_, "truncated: {} more bytes needed, {} left", n, in_.size() - pos_);
-  }
-  uint8_t byte() {
-    need(1);
-    return uint8_t(in_[pos_++]);
-  }
-  uint64_t little(size_t n) {  // unsigned little-endian integer of n bytes
-    need(n);
-    uint64_t v = 0;
-    for (size_t i = 0; i < n; ++i) v |= uint64_t(uint8_t(in_[pos_ + i])) << (8 * i);
-    pos_ += n;
-    return v;
-  }
-  std::string take(uint64_t n) {
-    need(n);
-    std::string s = in_.substr(pos_, n);
-    pos_ += n;
-    return s;
-  }
-  std::string line() {
-    const size_t end = in_.find('\n', pos_);
-    if (end == std::string::npos) error(pos_, "truncated: a line without its newline");
-    std::string s = in_.substr(pos_, end - pos_);
-    pos_ = end + 1;
-    return s;
-  }
+  uint64_t little(size_t n) { return in_.unsigned_bytes(n); }  // unsigned little-endian integer of n bytes
 
   Value pop(size_t at) {
     if (stack_.empty() || (!marks_.empty() && stack_.size() == marks_.back())) error(at, "pop from an empty stack");
@@ -295,7 +269,12 @@ class Unpickler {
       }
       return make_text(Value::Kind::bytes, out);
     }
-    if (f == "numpy.dtype") return make_text(Value::Kind::dtype, dtype_string(arg(0, Value::Kind::string).text, at, file_));
+    if (f == "numpy.dtype") {
+      const std::string& type = arg(0, Value::Kind::string).text;
+      const std::string dtype = dtype_string(type);
+      if (dtype.empty()) error(at, "dtype '{}' is not supported", type);
+      return make_text(Value::Kind::dtype, dtype);
+    }
     if (ends_with(f, "._reconstruct")) {  // an empty ndarray, filled by BUILD
       if (arg(0, Value::Kind::global).text != "numpy.ndarray") error(at, "_reconstruct of '{}'", a[0].text);
       Value v = make(Value::Kind::array);
@@ -343,7 +322,7 @@ class Unpickler {
     using K = Value::Kind;
     switch (op) {
       case 0x80: {  // PROTO
-        const uint8_t v = byte();
+        const uint8_t v = in_.byte();
         if (v < 2 || v > 5) error(at, "pickle protocol {} (2 to 5 are read)", v);
         return;
       }
@@ -362,21 +341,18 @@ class Unpickler {
       case 0x8a: stack_.push_back(long_integer(little(1), at)); return;
       case 0x8b: stack_.push_back(long_integer(little(4), at)); return;
       case 'G': {  // big-endian double
-        need(8);
-        uint64_t bits = 0;
-        for (int i = 0; i < 8; ++i) bits = (bits << 8) | uint8_t(in_[pos_ + size_t(i)]);
-        pos_ += 8;
+        const uint64_t bits = in_.unsigned_bytes(8, false);
         Value v = make(K::real);
         std::memcpy(&v.real, &bits, 8);
         stack_.push_back(v);
         return;
       }
-      case 'X': stack_.push_back(make_text(K::string, take(little(4)))); return;
-      case 0x8c: stack_.push_back(make_text(K::string, take(little(1)))); return;
-      case 0x8d: stack_.push_back(make_text(K::string, take(little(8)))); return;
-      case 'B': stack_.push_back(make_text(K::bytes, take(little(4)))); return;
-      case 'C': stack_.push_back(make_text(K::bytes, take(little(1)))); return;
-      case 0x8e: case 0x96: stack_.push_back(make_text(K::bytes, take(little(8)))); return;  // BINBYTES8, BYTEARRAY8
+      case 'X': stack_.push_back(make_text(K::string, in_.take(little(4)))); return;
+      case 0x8c: stack_.push_back(make_text(K::string, in_.take(little(1)))); return;
+      case 0x8d: stack_.push_back(make_text(K::string, in_.take(little(8)))); return;
+      case 'B': stack_.push_back(make_text(K::bytes, in_.take(little(4)))); return;
+      case 'C': stack_.push_back(make_text(K::bytes, in_.take(little(1)))); return;
+      case 0x8e: case 0x96: stack_.push_back(make_text(K::bytes, in_.take(little(8)))); return;  // BINBYTES8, BYTEARRAY8
       case ']': stack_.push_back(make_items(K::list, {})); return;
       case ')': stack_.push_back(make_items(K::tuple, {})); return;
       case '}': {
@@ -420,8 +396,8 @@ class Unpickler {
       case 'h': stack_.push_back(get(little(1), at)); return;
       case 'j': stack_.push_back(get(little(4), at)); return;
       case 'c': {
-        std::string module = line();
-        std::string name = line();
+        std::string module = in_.line();
+        std::string name = in_.line();
         stack_.push_back(global(std::move(module), std::move(name), at));
         return;
       }
@@ -446,9 +422,7 @@ class Unpickler {
     }
   }
 
-  const std::string& in_;
-  const std::string& file_;
-  size_t pos_ = 0;
+  ByteReader in_;
   std::vector<Value> stack_;
   std::vector<size_t> marks_;
   std::unordered_map<uint64_t, Value> memo_;
