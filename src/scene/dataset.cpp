@@ -1,7 +1,5 @@
 #include "scene/dataset.h"
 
-#include <sqlite3.h>
-
 #include <algorithm>
 #include <cstring>
 #include <filesystem>
@@ -13,6 +11,7 @@
 #include "common/atomic_file.h"
 #include "common/error.h"
 #include "scene/serialize.h"
+#include "scene/sqlite.h"
 
 namespace sgdrive {
 
@@ -28,105 +27,6 @@ constexpr const char* kLidarKind = "lidar";
 // sensor blob is a 4x shorter overflow chain, read page by page. (On the 2-core dev machine write
 // and read speed were within noise of 4 KiB pages.)
 constexpr int kPageSize = 16384;
-
-// ---- SQLite with errors that name the file ----
-
-[[noreturn]] void sqlite_fail(sqlite3* db, int rc, const std::string& path) {
-  const char* message = db ? sqlite3_errmsg(db) : sqlite3_errstr(rc);
-  int primary = rc & 0xFF;
-  if (primary == SQLITE_CORRUPT || primary == SQLITE_NOTADB) fail("{}: damaged dataset file ({})", path, message);
-  fail("{}: SQLite error ({})", path, message);
-}
-
-// One connection and its prepared statements (reused: preparing costs more than a lookup).
-class Connection {
- public:
-  Connection(const std::string& path, const std::string& file, int flags) : path_(path) {
-    int rc = sqlite3_open_v2(file.c_str(), &db_, flags, nullptr);
-    if (rc != SQLITE_OK) {
-      std::string message = db_ ? sqlite3_errmsg(db_) : sqlite3_errstr(rc);
-      sqlite3_close_v2(db_);
-      fail("{}: cannot open dataset ({})", path, message);
-    }
-  }
-  ~Connection() {
-    for (auto& [sql, statement] : statements_) sqlite3_finalize(statement);
-    sqlite3_close_v2(db_);
-  }
-  Connection(const Connection&) = delete;
-  Connection& operator=(const Connection&) = delete;
-
-  const std::string& path() const { return path_; }
-  sqlite3* db() const { return db_; }
-
-  void exec(const char* sql) {
-    int rc = sqlite3_exec(db_, sql, nullptr, nullptr, nullptr);
-    if (rc != SQLITE_OK) sqlite_fail(db_, rc, path_);
-  }
-
-  sqlite3_stmt* statement(const char* sql) {
-    auto it = statements_.find(sql);
-    if (it != statements_.end()) return it->second;
-    sqlite3_stmt* s = nullptr;
-    int rc = sqlite3_prepare_v3(db_, sql, -1, SQLITE_PREPARE_PERSISTENT, &s, nullptr);
-    if (rc != SQLITE_OK) sqlite_fail(db_, rc, path_);
-    statements_.emplace(sql, s);
-    return s;
-  }
-
- private:
-  std::string path_;
-  sqlite3* db_ = nullptr;
-  std::unordered_map<std::string, sqlite3_stmt*> statements_;
-};
-
-// One use of a cached statement: bind, step, read columns; reset on scope exit.
-class Query {
- public:
-  Query(Connection& c, const char* sql) : c_(c), s_(c.statement(sql)) {}
-  ~Query() {
-    sqlite3_reset(s_);
-    sqlite3_clear_bindings(s_);
-  }
-  Query(const Query&) = delete;
-  Query& operator=(const Query&) = delete;
-
-  Query& bind(int64_t v) { return check(sqlite3_bind_int64(s_, ++bound_, v)); }
-  Query& bind(const std::string& v) {
-    return check(sqlite3_bind_text(s_, ++bound_, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT));
-  }
-  // Not copied: `v` must outlive the query.
-  Query& bind_blob(std::string_view v) {
-    return check(sqlite3_bind_blob64(s_, ++bound_, v.data(), v.size(), SQLITE_STATIC));
-  }
-
-  bool step() {
-    int rc = sqlite3_step(s_);
-    if (rc == SQLITE_ROW) return true;
-    if (rc != SQLITE_DONE) sqlite_fail(c_.db(), rc, c_.path());
-    return false;
-  }
-  void run() { step(); }
-
-  int64_t i64(int col) const { return sqlite3_column_int64(s_, col); }
-  std::string text(int col) const {
-    const unsigned char* t = sqlite3_column_text(s_, col);
-    return t ? std::string(reinterpret_cast<const char*>(t), sqlite3_column_bytes(s_, col)) : std::string();
-  }
-  std::string_view blob(int col) const {
-    const void* b = sqlite3_column_blob(s_, col);
-    return {static_cast<const char*>(b), static_cast<size_t>(sqlite3_column_bytes(s_, col))};
-  }
-
- private:
-  Query& check(int rc) {
-    if (rc != SQLITE_OK) sqlite_fail(c_.db(), rc, c_.path());
-    return *this;
-  }
-  Connection& c_;
-  sqlite3_stmt* s_;
-  int bound_ = 0;
-};
 
 const char* const kSchema = R"sql(
 CREATE TABLE meta(key TEXT PRIMARY KEY, value);
@@ -182,12 +82,8 @@ void check_file_header(const std::string& path) {
     fail("{}: truncated dataset file ({} bytes, its header says {})", path, size, page_size * pages);
 }
 
-void check_meta(Connection& c) {
-  {
-    Query q(c, "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = 'meta'");
-    q.step();
-    if (q.i64(0) == 0) fail("{}: not an sgdrive dataset (no meta table)", c.path());
-  }
+void check_meta(SqliteConnection& c) {
+  if (!c.has_table("meta")) fail("{}: not an sgdrive dataset (no meta table)", c.path());
   Query q(c, "SELECT value FROM meta WHERE key = 'format'");
   if (!q.step() || q.text(0) != kFormat) fail("{}: not an sgdrive dataset (format is not '{}')", c.path(), kFormat);
   Query v(c, "SELECT value FROM meta WHERE key = 'version'");
@@ -283,7 +179,7 @@ struct DatasetWriter::Impl {
   };
 
   AtomicPath file;
-  std::unique_ptr<Connection> db;
+  std::unique_ptr<SqliteConnection> db;
   std::set<std::string> maps, scene_tokens;
   std::map<std::string, LogEntry> logs;
   std::unordered_map<std::string, std::pair<std::string, int>> frame_at;  // token -> (log, index)
@@ -298,13 +194,12 @@ struct DatasetWriter::Impl {
 
   explicit Impl(const std::string& path)
       : file(path),
-        db(std::make_unique<Connection>(path, file.temp_path(),
-                                        SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX)) {
+        db(std::make_unique<SqliteConnection>(path, file.temp_path(),
+                                        SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX, "dataset")) {
     // Safe without a journal or fsync: an unfinished file is never renamed into place.
     db->exec(fmt::format("PRAGMA page_size = {}; PRAGMA journal_mode = OFF; PRAGMA synchronous = OFF; "
                         "PRAGMA cache_size = -65536;",
-                        kPageSize)
-                .c_str());
+                        kPageSize));
     db->exec(kSchema);
     db->exec("BEGIN");
   }
@@ -463,7 +358,7 @@ void DatasetWriter::commit() {
 struct Dataset::Impl {
   std::string path;
   mutable std::mutex pool_mutex;
-  mutable std::vector<std::unique_ptr<Connection>> idle;
+  mutable std::vector<std::unique_ptr<SqliteConnection>> idle;
   mutable std::mutex map_mutex;
   mutable std::map<std::string, std::shared_ptr<const Map>> maps;
 
@@ -486,32 +381,32 @@ struct Dataset::Impl {
     }
     Lease(const Lease&) = delete;
     Lease& operator=(const Lease&) = delete;
-    Connection& operator*() const { return *c_; }
+    SqliteConnection& operator*() const { return *c_; }
 
    private:
     const Impl& owner_;
-    std::unique_ptr<Connection> c_;
+    std::unique_ptr<SqliteConnection> c_;
   };
 
-  std::unique_ptr<Connection> open() const {
-    return std::make_unique<Connection>(path, path, SQLITE_OPEN_READONLY | SQLITE_OPEN_NOMUTEX);
+  std::unique_ptr<SqliteConnection> open() const {
+    return std::make_unique<SqliteConnection>(path, path, SQLITE_OPEN_READONLY | SQLITE_OPEN_NOMUTEX, "dataset");
   }
 
-  std::vector<std::string> splits(Connection& c) const {
+  std::vector<std::string> splits(SqliteConnection& c) const {
     std::vector<std::string> out;
     Query q(c, "SELECT split FROM log UNION SELECT split FROM scene ORDER BY 1");
     while (q.step()) out.push_back(q.text(0));
     return out;
   }
 
-  void require_split(Connection& c, const std::string& split) const {
+  void require_split(SqliteConnection& c, const std::string& split) const {
     std::vector<std::string> known = splits(c);
     require(std::find(known.begin(), known.end(), split) != known.end(), "{}: no split '{}' (splits: {})", path,
             split, join(known));
   }
 
   // `count` frames of one log from frame id `first_id` on; idx is checked against `first_index`.
-  std::vector<Frame> frames(Connection& c, const std::string& log_name, int64_t first_id, int first_index,
+  std::vector<Frame> frames(SqliteConnection& c, const std::string& log_name, int64_t first_id, int first_index,
                             int count) const {
     std::vector<Frame> out;
     Query q(c, "SELECT idx, token, data FROM frame WHERE id BETWEEN ? AND ? ORDER BY id");
@@ -547,20 +442,20 @@ struct Dataset::Impl {
     }
   }
 
-  void load_sensor(Connection& c, int64_t frame_id, Frame& frame, const std::string& name) const {
+  void load_sensor(SqliteConnection& c, int64_t frame_id, Frame& frame, const std::string& name) const {
     Query q(c, "SELECT kind, calibration, data FROM sensor WHERE frame_id = ? AND name = ?");
     q.bind(frame_id).bind(name);
     require(q.step(), "{}: frame {} has no sensor '{}'", path, frame.token, name);
     add_sensor(frame, name, q.text(0), q.blob(1), q.blob(2));
   }
 
-  void load_all_sensors(Connection& c, int64_t frame_id, Frame& frame) const {
+  void load_all_sensors(SqliteConnection& c, int64_t frame_id, Frame& frame) const {
     Query q(c, "SELECT name, kind, calibration, data FROM sensor WHERE frame_id = ? ORDER BY rowid");
     q.bind(frame_id);
     while (q.step()) add_sensor(frame, q.text(0), q.text(1), q.blob(2), q.blob(3));
   }
 
-  std::shared_ptr<const Map> map(Connection& c, const std::string& name) const {
+  std::shared_ptr<const Map> map(SqliteConnection& c, const std::string& name) const {
     std::lock_guard<std::mutex> lock(map_mutex);
     auto it = maps.find(name);
     if (it != maps.end()) return it->second;
@@ -583,7 +478,7 @@ struct Dataset::Impl {
 Dataset::Dataset(const std::string& path) : impl_(std::make_unique<Impl>()) {
   impl_->path = path;
   check_file_header(path);
-  std::unique_ptr<Connection> c = impl_->open();
+  std::unique_ptr<SqliteConnection> c = impl_->open();
   check_meta(*c);
   impl_->idle.push_back(std::move(c));
 }
