@@ -481,6 +481,98 @@ const Value& Value::at(const std::string& key) const {
   return *v;
 }
 
+namespace {
+
+// One element of a numeric array, by numpy type string (the arrays are little-endian or unordered).
+double array_number(const Array& a, int64_t i, const std::string& what) {
+  const std::string& t = a.dtype;
+  const int64_t width = item_size(t);
+  const char* p = a.data.data() + i * width;
+  auto read = [&](auto v) {
+    std::memcpy(&v, p, sizeof v);
+    return double(v);
+  };
+  switch (t[1]) {
+    case 'f':
+      if (width == 8) return read(double{});
+      if (width == 4) return read(float{});
+      break;
+    case 'i':
+      if (width == 8) return read(int64_t{});
+      if (width == 4) return read(int32_t{});
+      if (width == 2) return read(int16_t{});
+      if (width == 1) return read(int8_t{});
+      break;
+    case 'u':
+    case 'b':
+      if (width == 8) return read(uint64_t{});
+      if (width == 4) return read(uint32_t{});
+      if (width == 2) return read(uint16_t{});
+      if (width == 1) return read(uint8_t{});
+      break;
+  }
+  fail("{}: an array of '{}' is not numeric", what, t);
+}
+
+// UTF-32 code points to UTF-8, trailing NULs dropped (numpy pads fixed-width unicode with them).
+std::string utf8_of_utf32(const char* p, int64_t chars, const std::string& what) {
+  std::string out;
+  for (int64_t i = 0; i < chars; ++i) {
+    uint32_t c;
+    std::memcpy(&c, p + 4 * i, 4);
+    if (c == 0) break;
+    require(c < 0x110000 && (c < 0xD800 || c > 0xDFFF), "{}: invalid code point {:#x}", what, c);
+    if (c < 0x80) {
+      out += char(c);
+    } else if (c < 0x800) {
+      out += char(0xC0 | (c >> 6)), out += char(0x80 | (c & 0x3F));
+    } else if (c < 0x10000) {
+      out += char(0xE0 | (c >> 12)), out += char(0x80 | ((c >> 6) & 0x3F)), out += char(0x80 | (c & 0x3F));
+    } else {
+      out += char(0xF0 | (c >> 18)), out += char(0x80 | ((c >> 12) & 0x3F)), out += char(0x80 | ((c >> 6) & 0x3F));
+      out += char(0x80 | (c & 0x3F));
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<double> numbers(const Value& v, const std::string& what, std::vector<int64_t>* shape) {
+  std::vector<double> out;
+  if (v.is(Value::Kind::array)) {
+    const Array& a = *v.array;
+    if (a.dtype == "|O") {
+      for (const Value& item : a.objects) out.push_back(item.as_double(what));
+    } else {
+      out.reserve(size_t(a.size()));
+      for (int64_t i = 0; i < a.size(); ++i) out.push_back(array_number(a, i, what));
+    }
+    if (shape) *shape = a.shape;
+    return out;
+  }
+  for (const Value& item : v.as_items(what)) out.push_back(item.as_double(what));
+  if (shape) *shape = {int64_t(out.size())};
+  return out;
+}
+
+std::vector<std::string> strings(const Value& v, const std::string& what) {
+  std::vector<std::string> out;
+  if (v.is(Value::Kind::array)) {
+    const Array& a = *v.array;
+    if (a.dtype == "|O") {
+      for (const Value& item : a.objects) out.push_back(item.as_string(what));
+      return out;
+    }
+    require(a.dtype[1] == 'U', "{}: an array of '{}' is not an array of strings", what, a.dtype);
+    const int64_t chars = item_size(a.dtype) / 4;
+    for (int64_t i = 0; i < a.size(); ++i) out.push_back(utf8_of_utf32(a.data.data() + 4 * chars * i, chars, what));
+    return out;
+  }
+  for (const Value& item : v.as_items(what)) out.push_back(item.as_string(what));
+  return out;
+}
+
 Value load(const std::string& bytes, const std::string& file) { return Unpickler(bytes, file).run(); }
 
 Value load_file(const std::string& path) {

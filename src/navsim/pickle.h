@@ -51,6 +51,12 @@ struct Value {
 
 const char* kind_name(Value::Kind kind);
 
+// The numbers of a list/tuple of numbers or of a numeric array (bool, int, uint, float; any shape,
+// flattened in C order); `shape` receives the array's shape, or {n} for a list.
+std::vector<double> numbers(const Value& v, const std::string& what, std::vector<int64_t>* shape = nullptr);
+// The strings of a list/tuple of str, a unicode array ("<U8") or an object array of str.
+std::vector<std::string> strings(const Value& v, const std::string& what);
+
 // Unpickles `bytes`; `file` names the source in errors.
 Value load(const std::string& bytes, const std::string& file);
 Value load_file(const std::string& path);

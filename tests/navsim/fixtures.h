@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <iterator>
 #include <string>
 
 #include "common/error.h"
@@ -24,6 +25,20 @@ inline std::filesystem::path python_fixtures(const std::string& name, const char
   std::ofstream(dir / "make.py") << script;
   const std::string command = "/usr/bin/python3 " + (dir / "make.py").string() + " " + dir.string();
   if (std::system(command.c_str()) != 0) ADD_FAILURE() << name << ": the fixture script failed (python3-numpy needed)";
+  return dir;
+}
+
+// The NAVSIM download that tests/navsim/fixtures/navsim_download.py writes (maps, logs, a scene
+// filter), made once per test binary.
+inline const std::filesystem::path& navsim_download() {
+  static const std::filesystem::path dir = [] {
+    std::ifstream in(std::string(SGDRIVE_SOURCE_DIR) + "/tests/navsim/fixtures/navsim_download.py");
+    const std::string script((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::filesystem::path made = python_fixtures("navsim-download", script.c_str());
+    static const std::string remove = made.string();
+    std::atexit([] { std::filesystem::remove_all(remove); });
+    return made;
+  }();
   return dir;
 }
 

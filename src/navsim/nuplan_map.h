@@ -1,0 +1,29 @@
+// nuPlan's HD maps (navsim.md §11.2): one GeoPackage per location, found through the maps root as
+// nuPlan's GPKGMapsDB finds it (MAPS_ROOT/<version>.json names each location's version, the file is
+// MAPS_ROOT/<location>/<version>/map.gpkg), read layer by layer into sgdrive's Map with every
+// layer converted to the UTM zone of the `meta` table's projectedCoordSystem.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "scene/map.h"
+
+namespace sgdrive {
+
+// The four nuPlan locations; NAVSIM's log pickles name their map by one of these.
+extern const char* const kNuplanLocations[4];
+constexpr const char* kNuplanMapVersion = "nuplan-maps-v1.0";
+
+// MAPS_ROOT/<location>/<version>/map.gpkg with the version from MAPS_ROOT/<map_version>.json;
+// throws Error naming the file that is missing or the location the json lacks.
+std::string nuplan_map_file(const std::string& maps_root, const std::string& location,
+                            const std::string& map_version = kNuplanMapVersion);
+
+// Reads and finalizes the map; `name` becomes Map::name (the location). A missing layer or column,
+// a dangling reference or a damaged geometry is an Error naming the file, the layer, the feature
+// id and the field. Map polygons are simple rings: interior rings (holes) are dropped and a
+// multi-polygon keeps its largest part, each counted in a warning.
+std::unique_ptr<Map> read_nuplan_map(const std::string& gpkg_path, const std::string& name);
+
+}  // namespace sgdrive
