@@ -92,7 +92,7 @@ target_precompile_headers(sgdrive_train REUSE_FROM sgdrive_model)
 
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/cli/*.cpp)
 add_executable(sgdrive ${cli_srcs})
-target_link_libraries(sgdrive PRIVATE sgdrive_world sgdrive_agents sgdrive_report sgdrive_model sgdrive_train
+target_link_libraries(sgdrive PRIVATE sgdrive_world sgdrive_agents sgdrive_navsim sgdrive_report sgdrive_model sgdrive_train
                       CLI11::CLI11)
 sgdrive_fast_allocator(sgdrive)
 

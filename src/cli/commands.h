@@ -11,6 +11,7 @@
 namespace sgdrive::cli {
 
 void add_generate(CLI::App& app);
+void add_import_navsim(CLI::App& app);
 void add_info(CLI::App& app);
 void add_viz(CLI::App& app);
 void add_demo(CLI::App& app);

@@ -46,7 +46,9 @@ void print_dataset_info(const std::string& path) {
       for (const auto& [reason, count] : reasons) fmt::print("  {:<8} {:<20} {:>7}\n", split, reason, count);
   }
   fmt::print("\nsensors\n");
-  for (const auto& [name, description] : data.sensor_summary()) fmt::print("  {:<8} {}\n", name, description);
+  const auto sensors = data.sensor_summary();
+  if (sensors.empty()) fmt::print("  none\n");
+  for (const auto& [name, description] : sensors) fmt::print("  {:<8} {}\n", name, description);
 }
 
 void add_info(CLI::App& app) {

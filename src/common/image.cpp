@@ -31,6 +31,17 @@ std::string encode_jpeg(const Image& image, int quality) {
   return out;
 }
 
+ImageInfo image_info(const std::string& bytes, const std::string& what) {
+  ImageInfo info;
+  if (!stbi_info_from_memory(reinterpret_cast<const unsigned char*>(bytes.data()), static_cast<int>(bytes.size()),
+                             &info.width, &info.height, &info.channels))
+    fail("{}: not a PNG or JPEG image ({})", what, stbi_failure_reason());
+  const bool jpeg = bytes.size() >= 2 && uint8_t(bytes[0]) == 0xFF && uint8_t(bytes[1]) == 0xD8;
+  if (jpeg && bytes.find("\xFF\xD9", bytes.size() >= 64 ? bytes.size() - 64 : 0) == std::string::npos)
+    fail("{}: truncated JPEG (no end-of-image marker)", what);
+  return info;
+}
+
 Image decode_image(const std::string& bytes, const std::string& what) {
   int w = 0, h = 0, c = 0;
   unsigned char* data = stbi_load_from_memory(reinterpret_cast<const unsigned char*>(bytes.data()),

@@ -20,6 +20,12 @@ struct Image {
 
 std::string encode_png(const Image& image);
 std::string encode_jpeg(const Image& image, int quality = 90);
+// Width, height and channels from a PNG or JPEG header, without decoding; a truncated JPEG (no
+// end-of-image marker) is an error too. `what` names the source in the error.
+struct ImageInfo {
+  int width = 0, height = 0, channels = 0;
+};
+ImageInfo image_info(const std::string& bytes, const std::string& what);
 // Decodes PNG or JPEG bytes; `what` names the source in the error.
 Image decode_image(const std::string& bytes, const std::string& what);
 void write_png(const std::string& path, const Image& image);  // atomic

@@ -128,6 +128,12 @@ void encode_sensors(const Frame& frame, int index, const std::string& what, int 
     std::string cam_what = fmt::format("{} camera '{}'", what, cam.name);
     require(!cam.name.empty() && cam.name != kLidarName, "{}: invalid camera name", cam_what);
     require(names.insert(cam.name).second, "{}: camera appears twice", cam_what);
+    if (!cam.jpeg.empty()) {
+      const ImageInfo info = image_info(cam.jpeg, cam_what);
+      out.sensors.push_back({index, cam.name, kCameraKind, encode_calibration(cam.calibration, cam_what), cam.jpeg,
+                             info.width, info.height, 0});
+      continue;
+    }
     const Image& im = cam.image;
     require(!im.empty() && (im.channels == 1 || im.channels == 3) &&
                 im.pixels.size() == size_t(im.width) * im.height * im.channels,

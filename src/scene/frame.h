@@ -81,6 +81,9 @@ struct CameraImage {
   std::string name;  // cam_f0, cam_l0, ... (NAVSIM names, lower case)
   CameraCalibration calibration;
   Image image;
+  // The JPEG as read from a file (an import): a writer stores these bytes as they are instead of
+  // encoding `image` again, which may then stay empty.
+  std::string jpeg;
 };
 
 // Points in the LiDAR frame, as NAVSIM's merged point cloud; lidar2ego places that frame.

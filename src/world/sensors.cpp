@@ -147,7 +147,7 @@ SensorData capture_sensors(const SensorWorld& world, const WorldSnapshot& snapsh
   for (size_t i = 0; i < config.cameras.size(); ++i) {
     const CameraConfig& cam = config.cameras[i];
     data.cameras.push_back({cam.name, camera_calibration(cam),
-                            render_camera(world, snapshot, cam, photometry, derive_seed(noise_seed, i + 1))});
+                            render_camera(world, snapshot, cam, photometry, derive_seed(noise_seed, i + 1)), {}});
   }
   if (config.lidar) data.lidar = cast_lidar(world, snapshot, config.lidar_config, derive_seed(noise_seed, 0));
   return data;
