@@ -52,7 +52,7 @@ sgdrive_library(sgdrive_scene scene sgdrive_geometry SQLite::SQLite3)
 sgdrive_library(sgdrive_world world sgdrive_scene)
 sgdrive_library(sgdrive_metrics metrics sgdrive_scene)
 sgdrive_library(sgdrive_navsim navsim sgdrive_scene)  # NAVSIM / OpenScene formats (navsim.md §11)
-sgdrive_library(sgdrive_agents agents sgdrive_metrics)
+sgdrive_library(sgdrive_agents agents sgdrive_metrics sgdrive_navsim)  # navsim: submission pickles
 sgdrive_library(sgdrive_report report sgdrive_scene sgdrive_features PkgConfig::CAIRO)
 # Model inputs and training targets from a Scene (sgdrive.md §2, §6): torch-free.
 sgdrive_library(sgdrive_features features sgdrive_scene sgdrive_text)  # text: the InternVL system prompt
@@ -116,7 +116,7 @@ if(SGDRIVE_TESTS)
   sgdrive_tests(scene sgdrive_scene)
   sgdrive_tests(world sgdrive_world sgdrive_metrics)
   sgdrive_tests(metrics sgdrive_metrics sgdrive_world)
-  sgdrive_tests(navsim sgdrive_navsim)
+  sgdrive_tests(navsim sgdrive_navsim sgdrive_world)  # world: data sets to export and import again
   sgdrive_tests(agents sgdrive_agents sgdrive_world)
   sgdrive_tests(report sgdrive_report)
   sgdrive_tests(features sgdrive_features sgdrive_world)

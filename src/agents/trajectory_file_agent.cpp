@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "common/config.h"
+#include "navsim/submission.h"
 
 namespace sgdrive {
 namespace {
@@ -132,6 +133,14 @@ std::map<std::string, SuppliedTrajectory> read_csv(const std::string& path) {
   return out;
 }
 
+// A NAVSIM submission's first-stage predictions, with their own sampling (the scorer says whether
+// it takes it); second-stage tokens name two-stage synthetic scenes, which no data set here holds.
+std::map<std::string, SuppliedTrajectory> read_submission_file(const std::string& path) {
+  std::map<std::string, SuppliedTrajectory> out;
+  for (auto& [token, trajectory] : read_submission(path).first_stage) out[token].trajectory = std::move(trajectory);
+  return out;
+}
+
 }  // namespace
 
 std::map<std::string, SuppliedTrajectory> read_trajectory_file(const std::string& path) {
@@ -139,7 +148,8 @@ std::map<std::string, SuppliedTrajectory> read_trajectory_file(const std::string
   const std::string extension = std::filesystem::path(path).extension().string();
   if (extension == ".json") return read_json(path);
   if (extension == ".csv") return read_csv(path);
-  fail("--trajectories '{}': expected a .json or .csv file", path);
+  if (extension == ".pkl") return read_submission_file(path);
+  fail("--trajectories '{}': expected a .json, .csv or .pkl (NAVSIM submission) file", path);
 }
 
 TrajectoryFileAgent::TrajectoryFileAgent(const std::string& path) : path_(path), entries_(read_trajectory_file(path)) {}

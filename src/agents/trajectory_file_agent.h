@@ -4,6 +4,7 @@
 //   JSON      {"<token>": [[x, y, heading], … 8 poses], …}
 //   CSV long  header token,pose,x,y,heading — one row per pose, pose = 0 … 7
 //   CSV wide  header token,x_0,y_0,heading_0,…,x_7,y_7,heading_7 — one row per token
+//   .pkl      a NAVSIM submission pickle (navsim/submission.h): its first-stage predictions
 // A malformed file (syntax, header, a cell that is not a number, a duplicated token or pose) is an
 // Error naming the file and line. A token whose poses are not 8 or not finite is kept with its
 // error: planning it throws that error, so its row is NAVSIM's valid = False, as an agent that

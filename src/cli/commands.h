@@ -7,10 +7,12 @@
 #include <string>
 
 #include "agents/agent.h"
+#include "navsim/submission.h"
 
 namespace sgdrive::cli {
 
 void add_generate(CLI::App& app);
+void add_export_navsim(CLI::App& app);
 void add_import_navsim(CLI::App& app);
 void add_info(CLI::App& app);
 void add_viz(CLI::App& app);
@@ -44,6 +46,8 @@ struct EvaluateRequest {
   std::string out;         // per-scene CSV; the summary JSON goes beside it
   int threads = 0;
   std::string trajectories;  // --agent trajectories: the user's file (trajectory_file_agent.h)
+  std::string submission;    // also write NAVSIM's submission pickle here (navsim/submission.h)
+  SubmissionTeam team;
 };
 void run_evaluate(const EvaluateRequest& request);
 // Where one metric's CSV goes when several are asked for: OUT.csv -> OUT-<metric>.csv.

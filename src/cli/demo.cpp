@@ -248,7 +248,7 @@ void run_demo(const DemoRequest& request) {
                                          {"sgdrive", "sgdrive", rft.out},
                                          {"sgdrive_text", "sgdrive_text", world.out}};
   for (const DemoAgent& a : agents)  // one plan per scene, scored with both metrics
-    run_evaluate({data, "test", a.agent, a.checkpoint, {"pdms", "epdms"}, eval_path(out, a.label), request.threads});
+    run_evaluate({data, "test", a.agent, a.checkpoint, {"pdms", "epdms"}, eval_path(out, a.label), request.threads, {}, {}, {}});
 
   std::vector<AblationResult> ablations;
   if (plan.ablations || request.ablations) {

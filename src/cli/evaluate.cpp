@@ -21,6 +21,7 @@
 #include "metrics/epdms_scorer.h"
 #include "metrics/pdm_closed.h"
 #include "metrics/scorer.h"
+#include "navsim/submission.h"
 #include "scene/dataset.h"
 #include "train/ego_mlp_agent.h"
 #include "train/sgdrive_agent.h"
@@ -84,7 +85,7 @@ void score_scene(const Scene& scene, const MetricCache& cache, const Trajectory&
 // cache. A failing agent or scene makes the row invalid (NAVSIM's valid = False) instead of
 // stopping the whole evaluation.
 std::vector<SceneRow> evaluate_scene(const Dataset& data, const std::string& token, const Agent& agent,
-                                     const std::vector<bool>& epdms) {
+                                     const std::vector<bool>& epdms, std::optional<Trajectory>& planned) {
   std::vector<SceneRow> rows(epdms.size());
   for (SceneRow& row : rows) row.token = token;
   std::optional<Scene> scene;
@@ -101,7 +102,9 @@ std::vector<SceneRow> evaluate_scene(const Dataset& data, const std::string& tok
       MetricCache cache = build_metric_cache(*scene, epdms[m] ? NavsimVersion::v2 : NavsimVersion::v1);
       if (!pdm_closed) pdm_closed = run_pdm_closed(*scene, cache);
       add_pdm_closed_reference(*pdm_closed, cache);  // the metric cache holds PDM-Closed's trajectory (§8)
-      score_scene(*scene, cache, plan ? *plan : plan_scene(agent, *scene, cache), epdms[m], rows[m]);
+      const Trajectory trajectory = plan ? *plan : plan_scene(agent, *scene, cache);
+      if (!planned) planned = trajectory;  // a privileged agent's first metric's plan
+      score_scene(*scene, cache, trajectory, epdms[m], rows[m]);
     } catch (const Error& e) {
       rows[m].error = e.what();
     }
@@ -258,6 +261,18 @@ void write_results(const EvaluateRequest& request, const std::string& metric, st
   fmt::print("wrote {} and {}\n", out, summary_path(out));
 }
 
+// NAVSIM's submission pickle of the agent's trajectories (navsim/submission.h); scenes the agent
+// could not plan are left out, as NAVSIM's script leaves out tokens whose agent raised.
+void write_submission(const EvaluateRequest& request, const std::vector<std::string>& tokens,
+                      const std::vector<std::optional<Trajectory>>& plans) {
+  Submission submission;
+  submission.team = request.team;
+  for (size_t i = 0; i < tokens.size(); ++i)
+    if (plans[i]) submission.first_stage[tokens[i]] = *plans[i];
+  write_file_atomic(request.submission, submission_pickle(submission));
+  fmt::print("wrote {}: {} of {} scenes planned\n", request.submission, submission.first_stage.size(), tokens.size());
+}
+
 }  // namespace
 
 void run_evaluate(const EvaluateRequest& request) {
@@ -287,15 +302,17 @@ void run_evaluate(const EvaluateRequest& request) {
   report_unused_trajectories(*agent, tokens, request.split);
 
   std::vector<std::vector<SceneRow>> rows(request.metrics.size(), std::vector<SceneRow>(tokens.size()));
+  std::vector<std::optional<Trajectory>> plans(tokens.size());
   Progress progress("evaluate " + request.agent, tokens.size(), "scenes");
   parallel_for(tokens.size(), resolve_threads(request.threads), [&](size_t i) {
-    std::vector<SceneRow> scene_rows = evaluate_scene(data, tokens[i], *agent, epdms);
+    std::vector<SceneRow> scene_rows = evaluate_scene(data, tokens[i], *agent, epdms, plans[i]);
     for (size_t m = 0; m < scene_rows.size(); ++m) rows[m][i] = std::move(scene_rows[m]);
     progress.advance();
   });
   progress.finish();
   for (size_t m = 0; m < rows.size(); ++m)
     write_results(request, request.metrics[m], rows[m], progress.elapsed_seconds());
+  if (!request.submission.empty()) write_submission(request, tokens, plans);
 }
 
 void add_evaluate(CLI::App& app) {
@@ -306,13 +323,24 @@ void add_evaluate(CLI::App& app) {
   cmd->add_option("--split", request->split, "Split to evaluate")->capture_default_str();
   cmd->add_option("--agent", request->agent,
                   "human | pdm_closed | constant_velocity | ego_mlp | sgdrive | sgdrive_text (the stage-1 model's "
-                  "text trajectory) | trajectories (a file you supply, --trajectories)")
-      ->required();
+                  "text trajectory) | trajectories (a file you supply, --trajectories)");
   cmd->add_option("--trajectories", request->trajectories,
                   "With --agent trajectories: 8 poses (x, y, heading; rear axle, current ego frame, 0.5 s apart) "
                   "per scene token, as JSON {\"token\": [[x, y, heading], ...]}, CSV token,pose,x,y,heading (pose "
                   "0-7) or CSV token,x_0,y_0,heading_0,...,heading_7. A scene missing from the file, or with "
-                  "non-finite poses or not 8 of them, is scored valid=False with the reason logged");
+                  "non-finite poses or not 8 of them, is scored valid=False with the reason logged. A .pkl is a "
+                  "NAVSIM submission pickle (its first-stage predictions)");
+  auto from_submission = std::make_shared<std::string>();
+  cmd->add_option("--from-submission", *from_submission,
+                  "Score a NAVSIM submission pickle (from any agent, Python ones included): short for --agent "
+                  "trajectories --trajectories FILE.pkl");
+  cmd->add_option("--submission", request->submission,
+                  "Also write the agent's trajectories as a NAVSIM leaderboard submission pickle (FILE.pkl)");
+  cmd->add_option("--team-name", request->team.team_name, "Submission: team name")->capture_default_str();
+  cmd->add_option("--authors", request->team.authors, "Submission: the team members");
+  cmd->add_option("--email", request->team.email, "Submission: the corresponding member's email");
+  cmd->add_option("--institution", request->team.institution, "Submission: affiliation");
+  cmd->add_option("--country", request->team.country, "Submission: country or region");
   cmd->add_option("--checkpoint", request->checkpoint, "Run folder of a learned agent (ego_mlp: its run; sgdrive: the planner run; sgdrive_text: the stage-1 run)");
   cmd->add_option("--metric", request->metrics,
                   "pdms (NAVSIM v1.1) | epdms (NAVSIM v2) | pdms,epdms (the agent plans once, both are scored)")
@@ -325,7 +353,17 @@ void add_evaluate(CLI::App& app) {
   cmd->add_option("--threads", request->threads, "Worker threads (0 = all cores)")
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();
-  cmd->callback([request] { run_evaluate(*request); });
+  cmd->callback([request, from_submission] {
+    if (!from_submission->empty()) {
+      require(request->agent.empty() || request->agent == "trajectories",
+              "--from-submission scores the pickle's trajectories: leave out --agent '{}'", request->agent);
+      require(request->trajectories.empty(), "--from-submission and --trajectories both name a file");
+      request->agent = "trajectories";
+      request->trajectories = *from_submission;
+    }
+    require(!request->agent.empty(), "--agent is required (or --from-submission FILE.pkl)");
+    run_evaluate(*request);
+  });
 }
 
 }  // namespace sgdrive::cli

@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   sgdrive::cli::add_bench(app);
   sgdrive::cli::add_demo(app);
   sgdrive::cli::add_evaluate(app);
+  sgdrive::cli::add_export_navsim(app);
   sgdrive::cli::add_generate(app);
   sgdrive::cli::add_import_navsim(app);
   sgdrive::cli::add_info(app);

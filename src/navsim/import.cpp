@@ -50,7 +50,7 @@ std::vector<fs::path> log_files(const NavsimImportOptions& o, NavsimImportSummar
 // What one worker makes of one log pickle.
 struct ImportedLog {
   std::shared_ptr<EncodedLog> encoded;
-  std::string map_name;
+  std::string location;  // the nuPlan location its map is at
   std::vector<SceneMetadata> scenes;
   std::vector<FilteredScene> filtered;
   int64_t frames = 0, bytes_read = 0, scenes_missing_sensors = 0;
@@ -115,13 +115,28 @@ bool load_sensors(const NavsimImportOptions& o, const OpenSceneSensors& s, Frame
   return complete;
 }
 
-ImportedLog import_log(const NavsimImportOptions& o, const fs::path& file,
+// Location -> the name its map goes by (nuplan_map_name), for the locations the maps root holds.
+using MapNames = std::map<std::string, std::string>;
+MapNames map_names(const std::string& maps_root) {
+  MapNames names;
+  for (const char* location : kNuplanLocations) {
+    try {
+      names[location] = nuplan_map_name(nuplan_map_file(maps_root, location), location);
+    } catch (const Error&) {
+      // Reported with the file's name when a log needs this location.
+    }
+  }
+  return names;
+}
+
+ImportedLog import_log(const NavsimImportOptions& o, const fs::path& file, const MapNames& names,
                        const std::unordered_set<std::string>* tokens) {
   ImportedLog out;
   const std::string bytes = read_file(file.string());
   out.bytes_read = int64_t(bytes.size());
   OpenSceneLog log = parse_openscene_log(bytes, file.string());
-  out.map_name = log.log.map_name;
+  out.location = log.log.map_name;
+  if (auto it = names.find(out.location); it != names.end()) log.log.map_name = it->second;
   out.frames = int64_t(log.log.frames.size());
   const NavsimSceneFilter& f = o.filter;
   const int n = int(log.log.frames.size());
@@ -169,6 +184,7 @@ NavsimImportSummary import_navsim(const NavsimImportOptions& o) {
 
   const int threads = resolve_threads(o.threads);
   spdlog::info("importing {} logs from {} ({}) on {} threads", files.size(), o.logs_dir, o.filter_name, threads);
+  const MapNames names = map_names(o.maps_root);
   DatasetWriter writer(o.out);
   std::set<std::string> maps_written;
   Progress progress("import", files.size(), "logs");
@@ -178,7 +194,7 @@ NavsimImportSummary import_navsim(const NavsimImportOptions& o) {
     const size_t end = std::min(files.size(), begin + chunk);
     std::vector<ImportedLog> logs(end - begin);
     parallel_for(logs.size(), threads, [&](size_t i) {
-      logs[i] = import_log(o, files[begin + i], tokens.get());
+      logs[i] = import_log(o, files[begin + i], names, tokens.get());
       progress.advance();
     });
     for (ImportedLog& log : logs) {
@@ -186,8 +202,8 @@ NavsimImportSummary import_navsim(const NavsimImportOptions& o) {
         log.scenes.resize(size_t(*o.filter.max_scenes - summary.scenes));
         stop = true;  // NAVSIM stops loading at max_scenes
       }
-      if (maps_written.insert(log.map_name).second)
-        writer.put_map(*read_nuplan_map(nuplan_map_file(o.maps_root, log.map_name), log.map_name));
+      if (maps_written.insert(log.location).second)
+        writer.put_map(*read_nuplan_map(nuplan_map_file(o.maps_root, log.location), log.location));
       writer.put_log(*log.encoded);
       writer.put_scenes(log.scenes);
       writer.put_filtered(log.filtered);

@@ -193,6 +193,14 @@ class Layer {
   size_t parts_dropped_ = 0, holes_dropped_ = 0;
 };
 
+// meta's sgdrive_map_name, where sgdrive wrote the map (gpkg_writer.h).
+std::optional<std::string> nuplan_map_name(SqliteConnection& db) {
+  if (!db.has_table("meta")) return std::nullopt;
+  Query q(db, "SELECT value FROM meta WHERE key = 'sgdrive_map_name'");
+  if (!q.step() || q.is_null(0)) return std::nullopt;
+  return q.text(0);
+}
+
 // The `meta` table's projectedCoordSystem (a key/value attribute table).
 Crs map_projection(SqliteConnection& db) {
   require(db.has_table("meta"), "{}: no 'meta' table (nuPlan maps name their projection there)", db.path());
@@ -204,6 +212,16 @@ Crs map_projection(SqliteConnection& db) {
           db.path(), text);
   return *crs;
 }
+
+bool has_column(SqliteConnection& db, const std::string& table, const std::string& column) {
+  if (!db.has_table(table)) return false;
+  Query q(db, "SELECT count(*) FROM pragma_table_info(?) WHERE name = ?");
+  q.bind(table).bind(column).step();
+  return q.i64(0) > 0;
+}
+
+// Marks a connector whose turn is derived once its baseline is read.
+constexpr TurnType kTurnFromBaseline = static_cast<TurnType>(255);
 
 // nuPlan's StopLineType (maps_datatypes.py): 0 ped crossing, 1 stop sign, 2 traffic light,
 // 3 turn stop, 4 yield, 5 unknown.
@@ -298,12 +316,21 @@ void keep_crossed_stop_lines(const std::string& path, Map& map) {
 
 }  // namespace
 
-std::unique_ptr<Map> read_nuplan_map(const std::string& gpkg_path, const std::string& name) {
+std::string nuplan_map_name(const std::string& gpkg_path, const std::string& location) {
+  require(std::filesystem::is_regular_file(gpkg_path), "{}: no such map file", gpkg_path);
+  SqliteConnection db(gpkg_path, gpkg_path, SQLITE_OPEN_READONLY | SQLITE_OPEN_NOMUTEX, "GeoPackage");
+  return nuplan_map_name(db).value_or(location);
+}
+
+std::unique_ptr<Map> read_nuplan_map(const std::string& gpkg_path, const std::string& location) {
   require(std::filesystem::is_regular_file(gpkg_path), "{}: no such map file", gpkg_path);
   SqliteConnection db(gpkg_path, gpkg_path, SQLITE_OPEN_READONLY | SQLITE_OPEN_NOMUTEX, "GeoPackage");
   const Crs utm = map_projection(db);
   auto map = std::make_unique<Map>();
-  map->name = name;
+  // A map sgdrive wrote (gpkg_writer.h) carries its name and sgdrive's own columns, read as stored.
+  const std::optional<std::string> own_name = nuplan_map_name(db);
+  const bool written_by_sgdrive = own_name.has_value();
+  map->name = own_name.value_or(location);
 
   {
     Layer layer(db, "lanes_polygons",
@@ -324,10 +351,10 @@ std::unique_ptr<Map> read_nuplan_map(const std::string& gpkg_path, const std::st
     }
   }
   {
-    Layer layer(db, "lane_connectors",
-                {"exit_lane_fid", "entry_lane_fid", "lane_group_connector_fid", "speed_limit_mps",
-                 "traffic_light_stop_line_fids"},
-                utm);
+    std::vector<std::string> columns = {"exit_lane_fid", "entry_lane_fid", "lane_group_connector_fid",
+                                        "speed_limit_mps", "traffic_light_stop_line_fids"};
+    if (written_by_sgdrive) columns.insert(columns.end(), {"sgdrive_turn_type", "sgdrive_stop_line_fids"});
+    Layer layer(db, "lane_connectors", columns, utm);
     while (layer.next()) {
       LaneConnector c;
       c.id = layer.fid();
@@ -337,7 +364,9 @@ std::unique_ptr<Map> read_nuplan_map(const std::string& gpkg_path, const std::st
       c.speed_limit_mps = layer.real("speed_limit_mps", 0);
       const std::string stop_lines = layer.text("traffic_light_stop_line_fids");
       c.has_traffic_light = !stop_lines.empty();  // nuPlan: bool() of the raw string
-      c.stop_line_ids = id_list(stop_lines, layer.where());
+      c.stop_line_ids = id_list(written_by_sgdrive ? layer.text("sgdrive_stop_line_fids") : stop_lines, layer.where());
+      const MapId turn = written_by_sgdrive ? layer.id("sgdrive_turn_type", true) : kNoId;
+      c.turn = turn >= 0 && turn <= int(TurnType::u_turn) ? static_cast<TurnType>(turn) : kTurnFromBaseline;
       map->lane_connectors.push_back(std::move(c));
     }
   }
@@ -356,7 +385,8 @@ std::unique_ptr<Map> read_nuplan_map(const std::string& gpkg_path, const std::st
               gpkg_path, c.id);
   }
   read_baselines(db, utm, *map);
-  for (LaneConnector& c : map->lane_connectors) c.turn = turn_of(c.baseline);
+  for (LaneConnector& c : map->lane_connectors)
+    if (c.turn == kTurnFromBaseline) c.turn = turn_of(c.baseline);
   {
     Layer layer(db, "lane_groups_polygons", {}, utm);
     while (layer.next()) map->roadblocks.push_back({layer.fid(), layer.polygon(), {}, {}, {}});
@@ -387,25 +417,19 @@ std::unique_ptr<Map> read_nuplan_map(const std::string& gpkg_path, const std::st
       map->stop_lines.push_back({layer.fid(), stop_line_type(layer.id("stop_polygon_type_fid", true)), layer.polygon()});
   }
   {
-    // boundary_type_fid is optional: nuPlan's devkit never reads it; sgdrive's exports write
-    // sgdrive's BoundaryType codes there, which only its camera renderer uses.
-    const bool typed = [&] {
-      Query q(db, "SELECT count(*) FROM pragma_table_info('boundaries') WHERE name = 'boundary_type_fid'");
-      q.step();
-      return q.i64(0) > 0;
-    }();
-    Layer layer(db, "boundaries", typed ? std::vector<std::string>{"boundary_type_fid"} : std::vector<std::string>{},
-                utm);
+    // Painted-line types: only where sgdrive wrote them (its camera renderer draws them).
+    Layer layer(db, "boundaries",
+                written_by_sgdrive ? std::vector<std::string>{"sgdrive_boundary_type"} : std::vector<std::string>{}, utm);
     while (layer.next()) {
       Boundary b;
       b.id = layer.fid();
-      const MapId type = typed ? layer.id("boundary_type_fid", true) : kNoId;
+      const MapId type = written_by_sgdrive ? layer.id("sgdrive_boundary_type", true) : kNoId;
       if (type >= 0 && type <= int(BoundaryType::center_double)) b.type = static_cast<BoundaryType>(type);
       b.line = layer.line();
       map->boundaries.push_back(std::move(b));
     }
   }
-  keep_crossed_stop_lines(gpkg_path, *map);
+  if (!written_by_sgdrive) keep_crossed_stop_lines(gpkg_path, *map);
   link_neighbours(*map);
   try {
     map->finalize();

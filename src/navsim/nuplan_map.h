@@ -20,10 +20,14 @@ constexpr const char* kNuplanMapVersion = "nuplan-maps-v1.0";
 std::string nuplan_map_file(const std::string& maps_root, const std::string& location,
                             const std::string& map_version = kNuplanMapVersion);
 
-// Reads and finalizes the map; `name` becomes Map::name (the location). A missing layer or column,
+// The name the map goes by: the location, or the name sgdrive's export kept in the meta table
+// (key sgdrive_map_name) for a map it wrote.
+std::string nuplan_map_name(const std::string& gpkg_path, const std::string& location);
+
+// Reads and finalizes the map; Map::name is nuplan_map_name's. A missing layer or column,
 // a dangling reference or a damaged geometry is an Error naming the file, the layer, the feature
 // id and the field. Map polygons are simple rings: interior rings (holes) are dropped and a
 // multi-polygon keeps its largest part, each counted in a warning.
-std::unique_ptr<Map> read_nuplan_map(const std::string& gpkg_path, const std::string& name);
+std::unique_ptr<Map> read_nuplan_map(const std::string& gpkg_path, const std::string& location);
 
 }  // namespace sgdrive

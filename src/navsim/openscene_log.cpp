@@ -195,6 +195,13 @@ OpenSceneSensors sensors(const FrameReader& f) {
     }
     if (const Value* d = cam.find("distortion"); d && !d->is(Value::Kind::none))
       c.calibration.distortion = pickle::numbers(*d, what + ".distortion");
+    // sgdrive's exports keep the calibration as stored (export-navsim): prefer it, bit for bit.
+    if (cam.find("sgdrive_sensor2ego_rotation")) {
+      const std::vector<double> r2 = exactly("sgdrive_sensor2ego_rotation", 9);
+      const std::vector<double> t2 = exactly("sgdrive_sensor2ego_translation", 3);
+      std::copy(r2.begin(), r2.end(), c.calibration.sensor2ego_rotation.begin());
+      std::copy(t2.begin(), t2.end(), c.calibration.sensor2ego_translation.begin());
+    }
     s.cameras.push_back(std::move(c));
   }
   return s;
@@ -230,6 +237,13 @@ OpenSceneLog parse_openscene_log(const std::string& bytes, const std::string& fi
     frame.traffic_lights = traffic_lights(f);
     for (const std::string& id : pickle::strings(f.at("roadblock_ids"), f.what("roadblock_ids")))
       frame.roadblock_ids.push_back(parse_id(id, f.what("roadblock_ids")));
+    if (const Value* qa = f.find("sgdrive_qa"))  // sgdrive's own key (export-navsim)
+      for (const Value& pair : qa->as_items(f.what("sgdrive_qa"))) {
+        const std::vector<std::string> text = pickle::strings(pair, f.what("sgdrive_qa"));
+        require(text.size() == 3, "{}: an entry of {} strings, expected (category, question, answer)",
+                f.what("sgdrive_qa"), text.size());
+        frame.qa.push_back({text[0], text[1], text[2]});
+      }
     if (i > 0)
       require(frame.timestamp_us > out.log.frames.back().timestamp_us, "{}: timestamp {} is not after the previous frame's {}",
               f.what("timestamp"), frame.timestamp_us, out.log.frames.back().timestamp_us);

@@ -114,4 +114,25 @@ PointCloud load_pcd(const std::string& path) {
   return parse_pcd(read_file(path), path);
 }
 
+std::string pcd_binary(const std::vector<std::string>& fields, const std::vector<float>& values) {
+  require(!fields.empty() && values.size() % fields.size() == 0, "PCD: {} values for {} fields", values.size(),
+          fields.size());
+  const size_t points = values.size() / fields.size();
+  auto repeat = [&](const char* word) {
+    std::string out;
+    for (size_t i = 0; i < fields.size(); ++i) out += std::string(i ? " " : "") + word;
+    return out;
+  };
+  std::string names;
+  for (const std::string& f : fields) names += (names.empty() ? "" : " ") + f;
+  std::string out = fmt::format(
+      "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS {}\nSIZE {}\nTYPE {}\nCOUNT {}\n"
+      "WIDTH {}\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS {}\nDATA binary\n",
+      names, repeat("4"), repeat("F"), repeat("1"), points, points);
+  const size_t header = out.size();
+  out.resize(header + values.size() * 4);
+  if (!values.empty()) std::memcpy(out.data() + header, values.data(), values.size() * 4);
+  return out;
+}
+
 }  // namespace sgdrive

@@ -24,4 +24,7 @@ struct PointCloud {
 PointCloud parse_pcd(const std::string& bytes, const std::string& file);
 PointCloud load_pcd(const std::string& path);
 
+// A binary PCD (v0.7) of float32 fields, `values` row-major (point i, field j at i * fields + j).
+std::string pcd_binary(const std::vector<std::string>& fields, const std::vector<float>& values);
+
 }  // namespace sgdrive

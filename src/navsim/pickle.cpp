@@ -103,32 +103,48 @@ class Unpickler {
   // once stored, is sealed: appending to it is an error, and its depth is final. That bounds the
   // nesting (and the recursion of destroying it) and rules out cycles.
   static constexpr int kMaxDepth = 64;
+  struct Seal {
+    std::weak_ptr<const void> container;
+    int depth = 0;
+  };
 
-  static const void* container(const Value& v) {
-    if (v.items) return v.items.get();
-    if (v.entries) return v.entries.get();
+  static std::shared_ptr<const void> container(const Value& v) {
+    if (v.items) return v.items;
+    if (v.entries) return v.entries;
     return nullptr;
   }
-  int depth(const Value& v) const {  // of a sealed container or a scalar
-    const void* c = container(v);
+  // The seal of a live container, or nullptr. A seal outliving its container (a temporary tuple
+  // consumed by REDUCE) is dropped here, so that a new container at the same address is open.
+  const Seal* seal_of(const std::shared_ptr<const void>& c) {
+    if (c == nullptr) return nullptr;
+    auto it = sealed_.find(c.get());
+    if (it == sealed_.end()) return nullptr;
+    if (it->second.container.expired()) {
+      sealed_.erase(it);
+      return nullptr;
+    }
+    return &it->second;
+  }
+  int depth(const Value& v) {  // of a sealed container or a scalar
+    const std::shared_ptr<const void> c = container(v);
     if (c == nullptr) return 0;
-    auto it = sealed_.find(c);
-    return it == sealed_.end() ? 1 : it->second;
+    const Seal* seal = seal_of(c);
+    return seal ? seal->depth : 1;
   }
   // Seals `child` as it goes into a container; its children are sealed already.
   void seal(const Value& child, size_t at) {
-    const void* c = container(child);
-    if (c == nullptr || sealed_.count(c)) return;
+    const std::shared_ptr<const void> c = container(child);
+    if (c == nullptr || seal_of(c)) return;
     int d = 1;
     if (child.items)
       for (const Value& v : *child.items) d = std::max(d, depth(v) + 1);
     if (child.entries)
       for (const auto& [k, v] : *child.entries) d = std::max({d, depth(k) + 1, depth(v) + 1});
     if (d > kMaxDepth) error(at, "containers nested deeper than {}", kMaxDepth);
-    sealed_.emplace(c, d);
+    sealed_[c.get()] = {c, d};
   }
   void check_open(const Value& target, size_t at) {
-    if (sealed_.count(container(target)))
+    if (seal_of(container(target)))
       error(at, "a container changed after it was stored in another (recursive structures are not read)");
   }
   Value tuple(std::vector<Value> items, size_t at) {
@@ -179,7 +195,14 @@ class Unpickler {
     const std::string full = module + "." + name;
     for (const char* allowed : kAllowed)
       if (full == allowed) return make_text(Value::Kind::global, full);
-    error(at, "global '{}' is not allowed (only numpy arrays, dtypes and scalars)", full);
+    if (is_object_class(full)) return make_text(Value::Kind::global, full);
+    error(at, "global '{}' is not allowed (only numpy arrays, dtypes and scalars, and NAVSIM's Trajectory)", full);
+  }
+
+  // The dataclasses of NAVSIM's submission pickles, rebuilt as plain objects (class + __dict__).
+  static bool is_object_class(const std::string& full) {
+    return full == "navsim.common.dataclasses.Trajectory" ||
+           full == "nuplan.planning.simulation.trajectory.trajectory_sampling.TrajectorySampling";
   }
 
   bool ends_with(const std::string& s, const char* suffix) const {
@@ -292,6 +315,12 @@ class Unpickler {
 
   // BUILD: numpy's __setstate__ of a dtype (byte order) or an array (shape, dtype, data).
   void build(Value& target, const Value& state, size_t at) {
+    if (target.is(Value::Kind::object)) {  // object.__setstate__: its __dict__
+      if (!state.is(Value::Kind::dict)) error(at, "the state of a {} must be a dict", target.text);
+      if (!target.entries->empty()) error(at, "a second BUILD of a {}", target.text);
+      *target.entries = *state.entries;
+      return;
+    }
     if (!state.is(Value::Kind::tuple)) error(at, "BUILD state must be a tuple");
     const std::vector<Value>& s = *state.items;
     if (target.is(Value::Kind::dtype)) {  // numpy's state repeats the byte order: only check it
@@ -417,6 +446,15 @@ class Unpickler {
         build(top(at), state, at);
         return;
       }
+      case 0x81: {  // NEWOBJ: cls.__new__(cls, *args), for the allowed dataclasses with no args
+        Value args = pop(at), cls = pop(at);
+        if (!cls.is(K::global) || !is_object_class(cls.text)) error(at, "NEWOBJ of '{}'", cls.text);
+        if (!args.is(K::tuple) || !args.items->empty()) error(at, "NEWOBJ of {} with arguments", cls.text);
+        Value v = make_text(K::object, cls.text);
+        v.entries = std::make_shared<std::vector<std::pair<Value, Value>>>();
+        stack_.push_back(v);
+        return;
+      }
       default:
         error(at, "opcode 0x{:02x} is not one the restricted unpickler reads", op);
     }
@@ -426,7 +464,7 @@ class Unpickler {
   std::vector<Value> stack_;
   std::vector<size_t> marks_;
   std::unordered_map<uint64_t, Value> memo_;
-  std::unordered_map<const void*, int> sealed_;  // sealed containers and their depth
+  std::unordered_map<const void*, Seal> sealed_;  // by container address
 };
 
 }  // namespace
@@ -442,7 +480,7 @@ int64_t Array::size() const {
 
 const char* kind_name(Value::Kind kind) {
   static const char* const names[] = {"None", "bool", "int", "float", "str", "bytes", "list",
-                                      "tuple", "dict", "ndarray", "global", "dtype"};
+                                      "tuple", "dict", "ndarray", "global", "dtype", "object"};
   return names[int(kind)];
 }
 
@@ -469,13 +507,13 @@ const Array& Value::as_array(const std::string& what) const {
   return *array;
 }
 const Value* Value::find(const std::string& key) const {
-  if (kind != Kind::dict) return nullptr;
+  if (kind != Kind::dict && kind != Kind::object) return nullptr;
   for (const auto& [k, v] : *entries)
     if (k.kind == Kind::string && k.text == key) return &v;
   return nullptr;
 }
 const Value& Value::at(const std::string& key) const {
-  require(kind == Kind::dict, "key '{}': expected a dict, found {}", key, kind_name(kind));
+  require(kind == Kind::dict || kind == Kind::object, "key '{}': expected a dict, found {}", key, kind_name(kind));
   const Value* v = find(key);
   require(v != nullptr, "key '{}' is missing", key);
   return *v;
@@ -564,6 +602,7 @@ std::vector<std::string> strings(const Value& v, const std::string& what) {
       for (const Value& item : a.objects) out.push_back(item.as_string(what));
       return out;
     }
+    if (a.size() == 0) return out;  // numpy.array([]) is a float array
     require(a.dtype[1] == 'U', "{}: an array of '{}' is not an array of strings", what, a.dtype);
     const int64_t chars = item_size(a.dtype) / 4;
     for (int64_t i = 0; i < a.size(); ++i) out.push_back(utf8_of_utf32(a.data.data() + 4 * chars * i, chars, what));

@@ -1,7 +1,9 @@
 // A restricted unpickler for OpenScene's log pickles (navsim.md §11.1): pickle protocols 2 to 5,
 // Python's containers and scalars, and numpy arrays, dtypes and scalars as numpy (1.x and 2.x)
-// pickles them. It never runs code: a global other than numpy's array machinery and
-// `_codecs.encode`, an opcode outside the set these files use, or an inconsistency is an Error
+// pickles them, and the two dataclasses of NAVSIM's submission pickles (navsim.md §1: Trajectory and
+// its TrajectorySampling, read as an object: class name and __dict__). It never runs code: a global
+// other than these and `_codecs.encode`, an opcode outside the set these files use, or an
+// inconsistency is an Error
 // naming the file, the byte offset and what was found. Nothing is allocated that the file's own
 // bytes do not back (a length prefix longer than the rest of the file is an error, not a request).
 #pragma once
@@ -26,15 +28,16 @@ struct Array {
 };
 
 struct Value {
-  enum class Kind { none, boolean, integer, real, string, bytes, list, tuple, dict, array, global, dtype };
+  enum class Kind { none, boolean, integer, real, string, bytes, list, tuple, dict, array, global, dtype, object };
   Kind kind = Kind::none;
   bool boolean = false;
   int64_t integer = 0;
   double real = 0;
-  std::string text;  // string (UTF-8), bytes, a global's "module.name", a dtype's type string
+  // string (UTF-8), bytes, a global's or an object's class "module.name", a dtype's type string
+  std::string text;
   // Containers are shared, as Python's objects are: the memo and the stack see one list.
   std::shared_ptr<std::vector<Value>> items;                      // list, tuple
-  std::shared_ptr<std::vector<std::pair<Value, Value>>> entries;  // dict, in insertion order
+  std::shared_ptr<std::vector<std::pair<Value, Value>>> entries;  // dict (insertion order), object's __dict__
   std::shared_ptr<Array> array;
 
   bool is(Kind k) const { return kind == k; }
@@ -44,7 +47,7 @@ struct Value {
   double as_double(const std::string& what) const;  // a float, an int or a bool
   const std::vector<Value>& as_items(const std::string& what) const;  // list or tuple
   const Array& as_array(const std::string& what) const;
-  // A dict's value under a string key; `find` gives nullptr when the key is absent.
+  // A dict's (or an object's attribute) value under a string key; `find` gives nullptr when absent.
   const Value* find(const std::string& key) const;
   const Value& at(const std::string& key) const;
 };

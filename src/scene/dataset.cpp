@@ -430,13 +430,14 @@ struct Dataset::Impl {
 
   // Decodes one sensor row into `frame`.
   void add_sensor(Frame& frame, const std::string& name, const std::string& kind, std::string_view calibration,
-                  std::string_view data) const {
+                  std::string_view data, bool keep_jpeg = false) const {
     std::string what = fmt::format("{}: frame {} sensor {}", path, frame.token, name);
     if (kind == kCameraKind) {
       CameraImage cam;
       cam.name = name;
       cam.calibration = decode_calibration(calibration, what);
-      cam.image = decode_image(std::string(data), what);
+      if (keep_jpeg) cam.jpeg = std::string(data);
+      else cam.image = decode_image(std::string(data), what);
       frame.sensors.cameras.push_back(std::move(cam));
     } else if (kind == kLidarKind) {
       LidarPointCloud lidar;
@@ -455,10 +456,10 @@ struct Dataset::Impl {
     add_sensor(frame, name, q.text(0), q.blob(1), q.blob(2));
   }
 
-  void load_all_sensors(SqliteConnection& c, int64_t frame_id, Frame& frame) const {
+  void load_all_sensors(SqliteConnection& c, int64_t frame_id, Frame& frame, bool keep_jpeg) const {
     Query q(c, "SELECT name, kind, calibration, data FROM sensor WHERE frame_id = ? ORDER BY rowid");
     q.bind(frame_id);
-    while (q.step()) add_sensor(frame, q.text(0), q.text(1), q.blob(2), q.blob(3));
+    while (q.step()) add_sensor(frame, q.text(0), q.text(1), q.blob(2), q.blob(3), keep_jpeg);
   }
 
   std::shared_ptr<const Map> map(SqliteConnection& c, const std::string& name) const {
@@ -556,7 +557,7 @@ std::vector<std::string> Dataset::log_names(const std::string& split) const {
   return out;
 }
 
-Log Dataset::log(const std::string& name, bool with_sensors) const {
+Log Dataset::log(const std::string& name, bool with_sensors, bool keep_jpeg) const {
   Impl::Lease c(*impl_);
   Log log;
   log.name = name;
@@ -572,7 +573,8 @@ Log Dataset::log(const std::string& name, bool with_sensors) const {
   }
   log.frames = impl_->frames(*c, name, first_id, 0, static_cast<int>(num_frames));
   if (with_sensors)
-    for (size_t i = 0; i < log.frames.size(); ++i) impl_->load_all_sensors(*c, first_id + i, log.frames[i]);
+    for (size_t i = 0; i < log.frames.size(); ++i)
+      impl_->load_all_sensors(*c, first_id + int64_t(i), log.frames[i], keep_jpeg);
   return log;
 }
 

@@ -83,7 +83,9 @@ class Dataset {
   // A requested camera or LiDAR missing from a requested frame is an Error.
   Scene scene(const std::string& token, const SensorRequest& sensors = SensorRequest::none()) const;
   std::vector<std::string> log_names(const std::string& split) const;  // sorted
-  Log log(const std::string& name, bool with_sensors = false) const;
+  // With keep_jpeg, cameras carry the JPEG as stored (CameraImage::jpeg) instead of decoded pixels:
+  // what an export copies byte for byte.
+  Log log(const std::string& name, bool with_sensors = false, bool keep_jpeg = false) const;
   std::shared_ptr<const Map> map(const std::string& name) const;  // cached
   std::vector<FilteredScene> filtered() const;
   nlohmann::json info() const;

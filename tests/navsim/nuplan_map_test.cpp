@@ -76,8 +76,8 @@ TEST(NuplanMap, ReadsConnectorsStopLinesAndAreas) {
   EXPECT_EQ(map.stop_lines[0].type, StopLineType::traffic_light);
   EXPECT_EQ(map.stop_lines[1].type, StopLineType::stop_sign);
   ASSERT_EQ(map.boundaries.size(), 3u);
-  EXPECT_EQ(map.boundary(600)->type, BoundaryType::road_edge);
-  EXPECT_EQ(map.boundary(601)->type, BoundaryType::lane_dashed);
+  // nuPlan's boundary_type_fid codes are not sgdrive's: only maps sgdrive wrote carry line types.
+  EXPECT_EQ(map.boundary(600)->type, BoundaryType::lane_dashed);
   EXPECT_EQ(map.size(MapLayer::intersection), 1u);
   EXPECT_EQ(map.size(MapLayer::crosswalk), 1u);
   EXPECT_EQ(map.size(MapLayer::walkway), 1u);

@@ -228,7 +228,7 @@ TEST_F(BevTest, SceneFigureShowsTheCameraOnTheRight) {
       p[0] = c >> 16, p[1] = (c >> 8) & 0xff, p[2] = c & 0xff;
     }
   Scene scene = test_scene();
-  scene.frames[Scene::kCurrentFrame].sensors.cameras.push_back({"cam_f0", {}, camera});
+  scene.frames[Scene::kCurrentFrame].sensors.cameras.push_back({"cam_f0", {}, camera, {}});
   Image figure = render_scene_figure(scene);
   Image bev_only = render_scene_figure(*scene_);
 
@@ -254,7 +254,7 @@ TEST(SceneFigure, AcceptsGrayCamerasAndRejectsOddChannelCounts) {
   Scene scene = test_scene();
   Image gray(32, 18, 1);
   std::fill(gray.pixels.begin(), gray.pixels.end(), 200);
-  scene.frames[Scene::kCurrentFrame].sensors.cameras.push_back({"cam_f0", {}, gray});
+  scene.frames[Scene::kCurrentFrame].sensors.cameras.push_back({"cam_f0", {}, gray, {}});
   Image figure = render_scene_figure(scene);
   EXPECT_EQ(rgb_at(figure, figure.width - 10, figure.height - 10), 0xc8c8c8u);
 
