@@ -28,6 +28,18 @@ for agent in human constant_velocity pdm_closed; do
   done
 done
 
+# A leaderboard submission from an agent, read by Python's pickle and scored back from the file.
+"$sgdrive" evaluate --data "$tmp/back.sqlite" --split test --agent constant_velocity --out "$tmp/cv.csv" \
+  --submission "$tmp/submission.pkl" --team-name tests >/dev/null 2>&1 || fail "evaluate --submission"
+checked=$(/usr/bin/python3 "$src/tests/navsim/fixtures/submission.py" check "$tmp" "$tmp/submission.pkl") ||
+  fail "Python could not read the submission: $checked"
+[ "$(grep -c '^[0-9a-f]\{16\} ' <<<"$checked")" -eq "$(($(wc -l < "$tmp/cv.csv") - 1))" ] ||
+  fail "the submission does not hold one trajectory per scene: $checked"
+"$sgdrive" evaluate --data "$tmp/back.sqlite" --split test --from-submission "$tmp/submission.pkl" \
+  --out "$tmp/from.csv" >/dev/null 2>&1 || fail "evaluate --from-submission"
+[ "$(grep -c ',True,' "$tmp/from.csv")" -eq "$(grep -c ',True,' "$tmp/cv.csv")" ] ||
+  fail "the submission's scenes did not all score"
+
 /usr/bin/python3 - "$tmp/navsim" <<'PY' || fail "Python could not read the export"
 import glob, json, os, pickle, sqlite3, sys
 import numpy as np
