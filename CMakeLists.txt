@@ -131,6 +131,30 @@ if(SGDRIVE_TESTS)
   if(TARGET test_train)
     sgdrive_torch_target(test_train)
   endif()
+  # libFuzzer targets for the parsers of outside files (fuzz/*_fuzz.cpp): clang builds them with
+  # address and undefined-behaviour sanitizers from the parser's own sources; CTest replays the
+  # regression inputs and fuzzes each for a few seconds (fuzz/run.sh; long runs: bench/fuzz.sh).
+  find_program(SGDRIVE_CLANGXX NAMES clang++-14 clang++)
+  if(SGDRIVE_CLANGXX)
+    file(GLOB_RECURSE fuzz_headers CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/common/*.h ${CMAKE_SOURCE_DIR}/src/navsim/*.h)
+    function(sgdrive_fuzzer name)  # then the sources under src/ it needs
+      set(out ${CMAKE_BINARY_DIR}/fuzz_${name})
+      set(srcs ${CMAKE_SOURCE_DIR}/fuzz/${name}_fuzz.cpp)
+      foreach(s ${ARGN})
+        list(APPEND srcs ${CMAKE_SOURCE_DIR}/src/${s})
+      endforeach()
+      add_custom_command(OUTPUT ${out}
+        COMMAND ${SGDRIVE_CLANGXX} -std=c++17 -O1 -g -fsanitize=fuzzer,address,undefined
+                -I${CMAKE_SOURCE_DIR}/src ${srcs} -lfmt -o ${out}
+        DEPENDS ${srcs} ${fuzz_headers} COMMENT "Building libFuzzer target fuzz_${name}")
+      add_custom_target(fuzz_${name}_target ALL DEPENDS ${out})
+      add_test(NAME fuzz_${name} COMMAND bash ${CMAKE_SOURCE_DIR}/fuzz/run.sh ${out} ${name} ${CMAKE_SOURCE_DIR} 10)
+    endfunction()
+    sgdrive_fuzzer(pickle navsim/pickle.cpp common/atomic_file.cpp)
+    sgdrive_fuzzer(geopackage navsim/geopackage_geometry.cpp)
+    sgdrive_fuzzer(pcd navsim/pcd.cpp common/atomic_file.cpp)
+    sgdrive_fuzzer(scene_filter navsim/scene_filter.cpp common/atomic_file.cpp)
+  endif()
   # The command line, end to end (bad input gives one clear error, generate → info → viz).
   file(GLOB cli_tests CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/cli/*.sh)
   foreach(t ${cli_tests})
