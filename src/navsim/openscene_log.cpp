@@ -11,12 +11,15 @@
 namespace sgdrive {
 
 double pyquaternion_yaw(double w, double x, double y, double z) {
-  const double norm2 = w * w + x * x + y * y + z * z;
+  const double norm2 = w * w + x * x + y * y + z * z;  // numpy.dot(q, q)
   if (!(std::fabs(1.0 - norm2) < 1e-14) && norm2 > 0) {
     const double n = std::sqrt(norm2);
     w /= n, x /= n, y /= n, z /= n;
   }
-  return std::atan2(2 * (w * z - x * y), 1 - 2 * (y * y + z * z));
+  // pyquaternion squares with `** 2`, which is libm's pow(v, 2.0): now and then one unit in the
+  // last place off v * v. The volatile exponent keeps the compiler from turning it into v * v.
+  volatile double two = 2.0;
+  return std::atan2(2 * (w * z - x * y), 1 - 2 * (std::pow(y, two) + std::pow(z, two)));
 }
 
 std::array<double, 9> rotation_matrix(double w, double x, double y, double z) {

@@ -39,7 +39,8 @@ OpenSceneLog parse_openscene_log(const std::string& bytes, const std::string& fi
 OpenSceneLog read_openscene_log(const std::string& path);
 
 // pyquaternion's Quaternion(w, x, y, z).yaw_pitch_roll[0]: normalised first (when the squared norm
-// is off 1 by 1e-14 or more), then atan2(2 (w z - x y), 1 - 2 (y^2 + z^2)).
+// is off 1 by 1e-14 or more), then atan2(2 (w z - x y), 1 - 2 (y**2 + z**2)), the squares taken
+// with pow as Python takes them.
 double pyquaternion_yaw(double w, double x, double y, double z);
 
 // A quaternion (w, x, y, z) as a row-major rotation matrix (pyquaternion's rotation_matrix).

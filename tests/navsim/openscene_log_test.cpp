@@ -48,6 +48,15 @@ TEST(OpenSceneLog, ReadsEgoStatesAsNavsimDoes) {
   EXPECT_EQ(log.log.frames[25].command, DrivingCommand::left);
 }
 
+TEST(OpenSceneLog, YawIsPyquaternionsToTheLastBit) {
+  // Values from pyquaternion 0.9.9's own Quaternion(w, x, y, z).yaw_pitch_roll[0], run once by hand
+  // (docs/experiments.md): a unit quaternion whose z ** 2 (pow) differs from z * z, and one that
+  // pyquaternion normalises first.
+  EXPECT_EQ(pyquaternion_yaw(0x1.bf0169ece0a1ep-1, -0x1.441adf516551dp-5, -0x1.e21d53ec07740p-7, 0x1.f172076a71368p-2),
+            0x1.03855e4a48851p+0);
+  EXPECT_EQ(pyquaternion_yaw(0x1.3dd8deb401e6cp+0, 0, 0, -0x1.553e3379c30adp+0), -0x1.a44a7045be5d8p+0);
+}
+
 TEST(OpenSceneLog, ReadsBoxesLightsAndRoute) {
   const OpenSceneLog log = read_openscene_log(log_path(expected()["log_a"]));
   const Frame& f2 = log.log.frames[2];
