@@ -12,7 +12,7 @@ for name in pickle geopackage pcd scene_filter; do
   mkdir -p "$work/$name"
   cp "$work/seeds/$name"/* "$work/$name/"
   (cd "$work" && "$src/$build/fuzz_$name" -max_total_time="$seconds" -seed=1 -max_len=8192 -print_final_stats=1 \
-     -jobs=1 "$name" >"$work/$name.log" 2>&1)
+     "$name" >"$work/$name.log" 2>&1)
   runs=$(grep -oP '^stat::number_of_executed_units:\s*\K\d+' "$work/$name.log" | tail -1)
   crashes=$(ls "$work"/crash-* 2>/dev/null | wc -l)
   for f in "$work"/crash-*; do [ -e "$f" ] && mv "$f" "$src/fuzz/$name-$(basename "$f")"; done

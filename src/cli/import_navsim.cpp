@@ -90,9 +90,10 @@ void run_import(const ImportRequest& r) {
   if (!s.missing_tokens.empty())
     fmt::print("  warning: {} of the filter's {} tokens were found in no window (first: {})\n", s.missing_tokens.size(),
                o.filter.tokens->size(), s.missing_tokens.front());
-  if (s.scenes_missing_sensors > 0) {
-    fmt::print("  warning: {} scenes lack a requested sensor file; they serve metric-only use. First missing:\n",
-               s.scenes_missing_sensors);
+  if (!s.scenes_missing_sensors.empty()) {
+    fmt::print("  warning: {} scenes lack a requested sensor file (listed in the data set's info); they serve "
+               "metric-only use. First missing:\n",
+               s.scenes_missing_sensors.size());
     for (const std::string& p : s.missing_sensor_files) fmt::print("    {}\n", p);
   }
 }

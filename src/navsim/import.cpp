@@ -53,8 +53,8 @@ struct ImportedLog {
   std::string location;  // the nuPlan location its map is at
   std::vector<SceneMetadata> scenes;
   std::vector<FilteredScene> filtered;
-  int64_t frames = 0, bytes_read = 0, scenes_missing_sensors = 0;
-  std::vector<std::string> missing_sensor_files;
+  int64_t frames = 0, bytes_read = 0;
+  std::vector<std::string> scenes_missing_sensors, missing_sensor_files;
 };
 
 LidarPointCloud lidar_of(const PointCloud& cloud, const OpenSceneSensors& s, const std::string& path) {
@@ -158,7 +158,7 @@ ImportedLog import_log(const NavsimImportOptions& o, const fs::path& file, const
     for (const SceneMetadata& scene : out.scenes)
       for (int k = 0; k < f.num_history_frames; ++k)
         if (!complete[size_t(scene.first_frame + k)]) {
-          ++out.scenes_missing_sensors;
+          out.scenes_missing_sensors.push_back(scene.token);
           break;
         }
   }
@@ -211,7 +211,8 @@ NavsimImportSummary import_navsim(const NavsimImportOptions& o) {
       summary.frames += log.frames;
       summary.scenes += int64_t(log.scenes.size());
       summary.bytes_read += log.bytes_read;
-      summary.scenes_missing_sensors += log.scenes_missing_sensors;
+      summary.scenes_missing_sensors.insert(summary.scenes_missing_sensors.end(), log.scenes_missing_sensors.begin(),
+                                            log.scenes_missing_sensors.end());
       for (const std::string& p : log.missing_sensor_files)
         if (summary.missing_sensor_files.size() < kMissingFilesShown) summary.missing_sensor_files.push_back(p);
       for (const FilteredScene& s : log.filtered) summary.filtered[s.reason]++;
@@ -234,7 +235,7 @@ NavsimImportSummary import_navsim(const NavsimImportOptions& o) {
                    {"scenes", summary.scenes},
                    {"missing_logs", summary.missing_logs.size()},
                    {"missing_tokens", summary.missing_tokens.size()},
-                   {"scenes_missing_sensors", summary.scenes_missing_sensors}});
+                   {"scenes_missing_sensors", summary.scenes_missing_sensors}});  // the tokens
   writer.commit();
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   summary.out_bytes = int64_t(fs::file_size(o.out));

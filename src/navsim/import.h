@@ -37,7 +37,7 @@ struct NavsimImportSummary {
   std::map<std::string, int64_t> filtered;  // windows dropped, by reason
   std::vector<std::string> missing_logs;    // named by the filter, absent from logs_dir
   std::vector<std::string> missing_tokens;  // named by the filter, found in no window
-  int64_t scenes_missing_sensors = 0;       // kept scenes with a requested sensor file absent
+  std::vector<std::string> scenes_missing_sensors;  // kept scenes with a requested sensor file absent
   std::vector<std::string> missing_sensor_files;  // the first few
   double seconds = 0;
   int64_t out_bytes = 0;

@@ -279,10 +279,77 @@ void read_baselines(SqliteConnection& db, const Crs& utm, Map& map) {
     require(target->empty(), "{}: a second baseline for lane {} / lane connector {}", layer.where(), lane, connector);
     *target = layer.line();
   }
-  for (const Lane& l : map.lanes) require(!l.baseline.empty(), "{}: lane {} has no baseline path", db.path(), l.id);
-  for (const LaneConnector& c : map.lane_connectors)
-    require(!c.baseline.empty(), "{}: lane connector {} has no baseline path", db.path(), c.id);
 }
+
+// nuPlan builds its map objects lazily, so a reference to an object a map lacks fails only where
+// it is followed, and real maps may hold a few. Here the objects that cannot work are dropped (a
+// lane without its roadblock or baseline, a connector without its lanes, baseline or polygon),
+// references that may be absent are cleared, and each kind is counted in one warning naming the
+// file and the first ids.
+class MapRepair {
+ public:
+  explicit MapRepair(std::string path) : path_(std::move(path)) {}
+  ~MapRepair() {
+    for (const auto& [what, ids] : found_)
+      spdlog::warn("{}: {} {} (first: {})", path_, ids.size(), what,
+                   fmt::join(std::vector<MapId>(ids.begin(), ids.begin() + std::min<size_t>(ids.size(), 3)), ", "));
+  }
+  void note(const std::string& what, MapId id) { found_[what].push_back(id); }
+
+  void run(Map& map) {
+    std::set<MapId> roadblocks, connectors, intersections, stop_lines, boundaries;
+    for (const Roadblock& r : map.roadblocks) roadblocks.insert(r.id);
+    for (const RoadblockConnector& r : map.roadblock_connectors) connectors.insert(r.id);
+    for (const MapArea& a : map.intersections) intersections.insert(a.id);
+    for (const StopLine& l : map.stop_lines) stop_lines.insert(l.id);
+    for (const Boundary& b : map.boundaries) boundaries.insert(b.id);
+    drop(map.lanes, [&](const Lane& l) {
+      if (l.baseline.empty()) return note("lanes without a baseline path dropped", l.id), true;
+      if (!roadblocks.count(l.roadblock_id)) return note("lanes of a missing lane group dropped", l.id), true;
+      return false;
+    });
+    std::set<MapId> lanes;
+    for (Lane& l : map.lanes) {
+      lanes.insert(l.id);
+      clear_missing(l.left_boundary, boundaries, "lane boundary references to missing boundaries cleared", l.id);
+      clear_missing(l.right_boundary, boundaries, "lane boundary references to missing boundaries cleared", l.id);
+    }
+    drop(map.lane_connectors, [&](const LaneConnector& c) {
+      if (c.baseline.empty()) return note("lane connectors without a baseline path dropped", c.id), true;
+      if (c.polygon.empty()) return note("lane connectors without a polygon dropped", c.id), true;
+      if (!lanes.count(c.exit_lane) || !lanes.count(c.entry_lane))
+        return note("lane connectors to or from a missing lane dropped", c.id), true;
+      return false;
+    });
+    for (LaneConnector& c : map.lane_connectors) {
+      clear_missing(c.roadblock_connector_id, connectors, "lane connectors' missing lane group connectors cleared", c.id);
+      const size_t before = c.stop_line_ids.size();
+      c.stop_line_ids.erase(std::remove_if(c.stop_line_ids.begin(), c.stop_line_ids.end(),
+                                           [&](MapId id) { return !stop_lines.count(id); }),
+                            c.stop_line_ids.end());
+      if (c.stop_line_ids.size() != before) note("lane connectors naming missing stop lines (names dropped)", c.id);
+    }
+    for (RoadblockConnector& r : map.roadblock_connectors) {
+      clear_missing(r.from_roadblock, roadblocks, "lane group connectors' missing lane groups cleared", r.id);
+      clear_missing(r.to_roadblock, roadblocks, "lane group connectors' missing lane groups cleared", r.id);
+      clear_missing(r.intersection_id, intersections, "lane group connectors' missing intersections cleared", r.id);
+    }
+  }
+
+ private:
+  template <typename T, typename Drop>
+  static void drop(std::vector<T>& objects, Drop should_drop) {
+    objects.erase(std::remove_if(objects.begin(), objects.end(), should_drop), objects.end());
+  }
+  void clear_missing(MapId& ref, const std::set<MapId>& present, const std::string& what, MapId owner) {
+    if (ref != kNoId && !present.count(ref)) {
+      note(what, owner);
+      ref = kNoId;
+    }
+  }
+  std::string path_;
+  std::map<std::string, std::vector<MapId>> found_;
+};
 
 // Adjacent lanes: lane_index - 1 and + 1 in the same lane group (nuPlan's Lane.adjacent_edges).
 void link_neighbours(Map& map) {
@@ -298,7 +365,7 @@ void link_neighbours(Map& map) {
 
 // A connector's stop lines are those of traffic_light_stop_line_fids whose polygon its baseline
 // crosses (nuPlan's NuPlanLaneConnector.stop_lines).
-void keep_crossed_stop_lines(const std::string& path, Map& map) {
+void keep_crossed_stop_lines(Map& map) {
   std::map<MapId, const StopLine*> stop_lines;
   for (const StopLine& s : map.stop_lines) stop_lines[s.id] = &s;
   for (LaneConnector& c : map.lane_connectors) {
@@ -306,9 +373,7 @@ void keep_crossed_stop_lines(const std::string& path, Map& map) {
     const Geometry baseline = Geometry::linestring(c.baseline.points());
     std::vector<MapId> crossed;
     for (MapId id : c.stop_line_ids) {
-      auto it = stop_lines.find(id);
-      require(it != stop_lines.end(), "{}: lane connector {} names stop line {}, which the map lacks", path, c.id, id);
-      if (Geometry::polygon(it->second->polygon).intersects(baseline)) crossed.push_back(id);
+      if (Geometry::polygon(stop_lines.at(id)->polygon).intersects(baseline)) crossed.push_back(id);
     }
     c.stop_line_ids = std::move(crossed);
   }
@@ -380,13 +445,8 @@ std::unique_ptr<Map> read_nuplan_map(const std::string& gpkg_path, const std::st
       require(it->second->polygon.empty(), "{}: a second polygon for lane connector {}", layer.where(), it->first);
       it->second->polygon = layer.polygon();
     }
-    for (const LaneConnector& c : map->lane_connectors)
-      require(!c.polygon.empty(), "{}: lane connector {} has no polygon in gen_lane_connectors_scaled_width_polygons",
-              gpkg_path, c.id);
   }
   read_baselines(db, utm, *map);
-  for (LaneConnector& c : map->lane_connectors)
-    if (c.turn == kTurnFromBaseline) c.turn = turn_of(c.baseline);
   {
     Layer layer(db, "lane_groups_polygons", {}, utm);
     while (layer.next()) map->roadblocks.push_back({layer.fid(), layer.polygon(), {}, {}, {}});
@@ -429,7 +489,10 @@ std::unique_ptr<Map> read_nuplan_map(const std::string& gpkg_path, const std::st
       map->boundaries.push_back(std::move(b));
     }
   }
-  if (!written_by_sgdrive) keep_crossed_stop_lines(gpkg_path, *map);
+  MapRepair(gpkg_path).run(*map);
+  for (LaneConnector& c : map->lane_connectors)
+    if (c.turn == kTurnFromBaseline) c.turn = turn_of(c.baseline);
+  if (!written_by_sgdrive) keep_crossed_stop_lines(*map);
   link_neighbours(*map);
   try {
     map->finalize();

@@ -24,9 +24,10 @@ std::string nuplan_map_file(const std::string& maps_root, const std::string& loc
 // (key sgdrive_map_name) for a map it wrote.
 std::string nuplan_map_name(const std::string& gpkg_path, const std::string& location);
 
-// Reads and finalizes the map; Map::name is nuplan_map_name's. A missing layer or column,
-// a dangling reference or a damaged geometry is an Error naming the file, the layer, the feature
-// id and the field. Map polygons are simple rings: interior rings (holes) are dropped and a
+// Reads and finalizes the map; Map::name is nuplan_map_name's. A missing layer or column or a
+// damaged geometry is an Error naming the file, the layer, the feature id and the field. A
+// reference to an object the map lacks is repaired as nuPlan's lazy reader would live with it:
+// the object that needs it is dropped, or the optional reference cleared, with a warning. Map polygons are simple rings: interior rings (holes) are dropped and a
 // multi-polygon keeps its largest part, each counted in a warning.
 std::unique_ptr<Map> read_nuplan_map(const std::string& gpkg_path, const std::string& location);
 

@@ -82,9 +82,10 @@ TEST(NavsimImport, CopiesRequestedSensorsAndReportsMissingOnes) {
   o.cameras = {"cam_f0", "cam_l0"};
   o.lidar = true;
   const NavsimImportSummary s = import_navsim(o);
-  EXPECT_EQ(s.scenes_missing_sensors, 1);  // log B's first frames are not downloaded
+  EXPECT_EQ(s.scenes_missing_sensors, std::vector<std::string>{"c3d4000000000003"});  // B's first frames are missing
   EXPECT_FALSE(s.missing_sensor_files.empty());
   const Dataset data(o.out);
+  EXPECT_EQ(data.info()["scenes_missing_sensors"], nlohmann::json::array({"c3d4000000000003"}));
   SensorRequest request{{"cam_f0", "cam_l0"}, true, {0, 1, 2, 3}};
   const Scene scene = data.scene("a1b2000000000009", request);
   const CameraImage* l0 = scene.frames[0].sensors.camera("cam_l0");

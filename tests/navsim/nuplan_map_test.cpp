@@ -124,17 +124,43 @@ void expect_broken(const std::string& sql, const std::string& field) {
   }
 }
 
+// A copy of the Las Vegas map with `sql` applied, read.
+std::unique_ptr<Map> read_changed(const std::string& sql) {
+  const fs::path good = nuplan_map_file((navsim_download() / "maps").string(), "us-nv-las-vegas-strip");
+  const fs::path copy = navsim_download() / "changed.gpkg";
+  fs::copy_file(good, copy, fs::copy_options::overwrite_existing);
+  {
+    SqliteConnection db(copy.string(), copy.string(), SQLITE_OPEN_READWRITE, "GeoPackage");
+    db.exec(sql);
+  }
+  return read_nuplan_map(copy.string(), "changed");
+}
+
+TEST(NuplanMap, DanglingReferencesAreRepairedAsNuplansLazyReaderLivesWithThem) {
+  // A lane of a lane group the map lacks, and one without a baseline (and the connector into it).
+  const auto a = read_changed("UPDATE lanes_polygons SET lane_group_fid = '999' WHERE fid = 2;"
+                              "DELETE FROM baseline_paths WHERE lane_fid = 3");
+  EXPECT_EQ(a->lane(2), nullptr);
+  EXPECT_EQ(a->lane(3), nullptr);
+  EXPECT_EQ(a->lane_connector(10), nullptr);  // 1 -> 3
+  EXPECT_EQ(a->lane_connector(11), nullptr);  // 2 -> 4
+  EXPECT_NE(a->lane(1), nullptr);
+  EXPECT_EQ(a->lane(1)->right_neighbor, kNoId);
+  // Stop lines and an intersection the map lacks: the names go, the objects stay.
+  const auto b = read_changed("UPDATE lane_connectors SET traffic_light_stop_line_fids = '77, 400' WHERE fid = 10;"
+                              "DELETE FROM intersections");
+  EXPECT_EQ(b->lane_connector(10)->stop_line_ids, std::vector<MapId>{400});
+  EXPECT_EQ(b->roadblock_connector(200)->intersection_id, kNoId);
+}
+
 TEST(NuplanMap, BrokenMapsNameTheFileAndField) {
   expect_broken("DROP TABLE meta", "meta");
   expect_broken("DELETE FROM meta WHERE key = 'projectedCoordSystem'", "projectedCoordSystem");
   expect_broken("UPDATE meta SET value = 'EPSG:3857' WHERE key = 'projectedCoordSystem'", "EPSG:3857");
   expect_broken("DROP TABLE stop_polygons", "stop_polygons");
   expect_broken("ALTER TABLE lanes_polygons DROP COLUMN lane_index", "lane_index");
-  expect_broken("UPDATE lanes_polygons SET lane_group_fid = '999' WHERE fid = 2", "999");
   expect_broken("UPDATE lanes_polygons SET lane_group_fid = 'north' WHERE fid = 2", "lane_group_fid");
   expect_broken("UPDATE lanes_polygons SET lane_fid = 9 WHERE fid = 2", "lane_fid");
-  expect_broken("DELETE FROM baseline_paths WHERE lane_fid = 3", "lane 3 has no baseline");
-  expect_broken("UPDATE lane_connectors SET traffic_light_stop_line_fids = '77' WHERE fid = 10", "stop line 77");
   expect_broken("UPDATE gpkg_geometry_columns SET srs_id = 0 WHERE table_name = 'crosswalks'", "crosswalks");
   // A polygon whose ring count promises more rings than the blob holds.
   expect_broken("UPDATE intersections SET geom = substr(geom, 1, 13) || x'05000000' || substr(geom, 18)",
