@@ -110,7 +110,7 @@ TEST(TrajectoryFile, MalformedFilesAreErrorsNamingFileAndLine) {
   expect_file_error("array.json", "[1, 2]", "expected an object");
   expect_file_error("syntax.json", "{\"a\": [", "");
   expect_file_error("poses.json", "{\"a\": 3}", "token 'a'");
-  expect_file_error("type.txt", "", "expected a .json or .csv");
+  expect_file_error("type.txt", "", "expected a .json, .csv or .pkl");
   EXPECT_THROW(read_trajectory_file("/nonexistent/trajectories.csv"), Error);
 }
 
