@@ -37,8 +37,10 @@ function(sgdrive_library name dir)
 endfunction()
 
 # Torch-free libraries (DESIGN.md boundaries): they never include libtorch.
+find_package(JPEG REQUIRED)  # libjpeg-turbo: camera JPEGs decoded as Pillow decodes them
+find_package(PNG REQUIRED)
 sgdrive_library(sgdrive_common common fmt::fmt spdlog::spdlog nlohmann_json::nlohmann_json
-                Threads::Threads ${STB_LIBRARY})
+                Threads::Threads ${STB_LIBRARY} JPEG::JPEG PNG::PNG)
 # configs/**/*.json compiled into the binary.
 file(GLOB_RECURSE preset_files CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/configs/*.json)
 set(presets_cpp ${CMAKE_BINARY_DIR}/generated/presets.cpp)

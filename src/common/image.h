@@ -26,7 +26,11 @@ struct ImageInfo {
   int width = 0, height = 0, channels = 0;
 };
 ImageInfo image_info(const std::string& bytes, const std::string& what);
-// Decodes PNG or JPEG bytes; `what` names the source in the error.
+// Decodes PNG or JPEG bytes to 8-bit gray or RGB with the pixel values Pillow's
+// Image.open(...).convert('RGB') gives (gray left as one channel): JPEG through libjpeg-turbo, as
+// Pillow decodes it; PNG through libpng with Pillow's conversions (alpha dropped, palettes looked
+// up, low bit depths scaled, 16-bit samples cut to the high byte, 16-bit gray clipped at 255).
+// `what` names the source in the error.
 Image decode_image(const std::string& bytes, const std::string& what);
 void write_png(const std::string& path, const Image& image);  // atomic
 Image read_image(const std::string& path);

@@ -1,7 +1,9 @@
 #include "model/vlm/vlm_config.h"
 
 #include <cmath>
+#include <filesystem>
 
+#include "common/atomic_file.h"
 #include "common/presets.h"
 
 namespace sgdrive::vlm {
@@ -69,7 +71,126 @@ void read_config(ConfigReader& r, VlmConfig& c) {
   require(l.head_dim % 2 == 0, "{}: llm.head_dim {} must be even (rotate-half RoPE)", at, l.head_dim);
 }
 
+namespace {
+
+// A JSON object of a hub config.json, read key by key with errors naming the file and the key.
+class HfConfig {
+ public:
+  HfConfig(const nlohmann::json& object, std::string where) : object_(object), where_(std::move(where)) {
+    require(object_.is_object(), "{}: expected a JSON object", where_);
+  }
+  const nlohmann::json* find(const std::string& key) const {
+    auto it = object_.find(key);
+    return it == object_.end() || it->is_null() ? nullptr : &*it;
+  }
+  template <typename T>
+  T get(const std::string& key) const {
+    const nlohmann::json* v = find(key);
+    require(v != nullptr, "{}: missing '{}'", where_, key);
+    try {
+      return v->get<T>();
+    } catch (const nlohmann::json::exception&) {
+      fail("{}: '{}' has the wrong type ({})", where_, key, v->type_name());
+    }
+  }
+  template <typename T>
+  T get(const std::string& key, T fallback) const {
+    return find(key) ? get<T>(key) : fallback;
+  }
+  HfConfig section(const std::string& key) const { return HfConfig(get<nlohmann::json>(key), where_ + ": " + key); }
+  // The first entry of `architectures`, or "" when absent.
+  std::string architecture() const {
+    const nlohmann::json* a = find("architectures");
+    return a && a->is_array() && !a->empty() && (*a)[0].is_string() ? (*a)[0].get<std::string>() : "";
+  }
+  // `key` must equal `expected` (its default when absent) for this network.
+  template <typename T>
+  void expect(const std::string& key, const T& expected, const T& fallback, const char* why) const {
+    const T value = get<T>(key, fallback);
+    require(value == expected, "{}: {} = {} is not supported ({})", where_, key, nlohmann::json(value).dump(), why);
+  }
+  const std::string& where() const { return where_; }
+
+ private:
+  nlohmann::json object_;
+  std::string where_;
+};
+
+}  // namespace
+
+VlmConfig read_hf_vlm_config(const std::string& dir) {
+  const std::string path = (std::filesystem::path(dir) / "config.json").string();
+  require(std::filesystem::is_regular_file(path), "{}: no config.json (a Hugging Face model directory holds one)", dir);
+  nlohmann::json json;
+  try {
+    json = nlohmann::json::parse(read_file(path));
+  } catch (const nlohmann::json::exception& e) {
+    fail("{}: not valid JSON ({})", path, e.what());
+  }
+  const HfConfig root(json, path);
+  const std::string architecture = root.architecture();
+  require(architecture == "InternVLChatModel", "{}: architecture '{}' is not supported (InternVLChatModel only)", path,
+          architecture);
+  root.expect("select_layer", -1, -1, "the features of the last ViT layer only, internvl3.md §2");
+  root.expect<std::string>("ps_version", "v2", "v1", "pixel shuffle v2 only, internvl3.md §2.2");
+
+  VlmConfig c;
+  c.name = std::filesystem::path(dir).filename().string();
+  if (c.name.empty()) c.name = std::filesystem::path(dir).parent_path().filename().string();
+  const HfConfig vision = root.section("vision_config");
+  vision.expect<std::string>("norm_type", "layer_norm", "rms_norm", "InternViT-300M's LayerNorm only");
+  vision.expect("qk_normalization", false, true, "no QK norm in InternViT-300M");
+  vision.expect("qkv_bias", true, false, "InternViT-300M's qkv has a bias");
+  vision.expect<std::string>("hidden_act", "gelu", "gelu", "GELU only");
+  vision.expect("num_channels", 3, 3, "RGB input");
+  c.vision.image_size = root.get<int>("force_image_size", vision.get<int>("image_size"));
+  c.vision.patch_size = vision.get<int>("patch_size");
+  c.vision.width = vision.get<int>("hidden_size");
+  c.vision.layers = vision.get<int>("num_hidden_layers");
+  c.vision.heads = vision.get<int>("num_attention_heads");
+  c.vision.mlp = vision.get<int>("intermediate_size");
+  c.vision.ln_eps = vision.get<double>("layer_norm_eps", 1e-6);
+  c.downsample_ratio = root.get<double>("downsample_ratio");
+  c.projector.ln_eps = 1e-5;  // mlp1's nn.LayerNorm keeps torch's default eps (internvl3.md §2.3)
+
+  const HfConfig llm = root.section("llm_config");
+  const std::string llm_architecture = llm.architecture();
+  require(llm_architecture == "Qwen2ForCausalLM", "{}: llm_config architecture '{}' is not supported (Qwen2ForCausalLM only)",
+          path, llm_architecture);
+  llm.expect<std::string>("hidden_act", "silu", "silu", "SwiGLU with SiLU only");
+  c.llm.hidden = llm.get<int>("hidden_size");
+  c.llm.layers = llm.get<int>("num_hidden_layers");
+  c.llm.heads = llm.get<int>("num_attention_heads");
+  c.llm.kv_heads = llm.get<int>("num_key_value_heads", c.llm.heads);
+  require(c.llm.heads > 0 && c.llm.hidden % c.llm.heads == 0, "{}: llm_config hidden_size {} is not a multiple of "
+          "num_attention_heads {}", path, c.llm.hidden, c.llm.heads);
+  c.llm.head_dim = llm.get<int>("head_dim", c.llm.hidden / c.llm.heads);
+  c.llm.intermediate = llm.get<int>("intermediate_size");
+  c.llm.rms_eps = llm.get<double>("rms_norm_eps");
+  c.llm.rope_theta = llm.get<double>("rope_theta");
+  c.llm.vocab_size = llm.get<int>("vocab_size");
+  c.llm.max_positions = llm.get<int>("max_position_embeddings");
+
+  // The same range and consistency checks as a preset, through the preset reader.
+  nlohmann::json as_preset = {
+      {"name", c.name},
+      {"vision", {{"image_size", c.vision.image_size}, {"patch_size", c.vision.patch_size}, {"width", c.vision.width},
+                  {"layers", c.vision.layers}, {"heads", c.vision.heads}, {"mlp", c.vision.mlp},
+                  {"ln_eps", c.vision.ln_eps}}},
+      {"downsample_ratio", c.downsample_ratio},
+      {"projector", {{"ln_eps", c.projector.ln_eps}}},
+      {"llm", {{"hidden", c.llm.hidden}, {"layers", c.llm.layers}, {"heads", c.llm.heads}, {"kv_heads", c.llm.kv_heads},
+               {"head_dim", c.llm.head_dim}, {"intermediate", c.llm.intermediate}, {"rms_eps", c.llm.rms_eps},
+               {"rope_theta", c.llm.rope_theta}, {"vocab_size", c.llm.vocab_size},
+               {"max_positions", c.llm.max_positions}}}};
+  ConfigReader reader(std::move(as_preset), path);
+  VlmConfig checked;
+  read_config(reader, checked);
+  return checked;
+}
+
 VlmConfig load_vlm_config(const std::string& name_or_path) {
+  if (std::filesystem::is_directory(name_or_path)) return read_hf_vlm_config(name_or_path);
   PresetJson source = load_preset_json("model", name_or_path, "model config");
   ConfigReader reader(std::move(source.json), source.where);
   VlmConfig config;

@@ -63,8 +63,16 @@ void read_config(ConfigReader& reader, LlmConfig& config);
 // Also checks the sizes fit together (patches tile the image, heads divide widths, ...).
 void read_config(ConfigReader& reader, VlmConfig& config);
 
-// `name_or_path`: a built-in preset (internvl3-2b, tiny) or a JSON file.
+// `name_or_path`: a built-in preset (internvl3-2b, tiny), a JSON file in sgdrive's layout, or a
+// Hugging Face model directory (read_hf_vlm_config).
 VlmConfig load_vlm_config(const std::string& name_or_path);
+
+// The sizes of an InternVL checkpoint as the hub ships it: DIR/config.json, InternVL's
+// InternVLChatConfig with its `vision_config` (InternViT) and `llm_config` (Qwen2). Every size is
+// read from the file; what this network does not implement is refused by name (another
+// architecture, RMS-norm or QK-normalised ViTs, select_layer other than -1, pixel shuffle v1).
+// Keys sgdrive does not need (transformers' bookkeeping, training switches) are ignored.
+VlmConfig read_hf_vlm_config(const std::string& dir);
 std::vector<std::string> builtin_vlm_configs();
 
 // One parameter tensor of the checkpoint (internvl3.md §5): its name and shape.
