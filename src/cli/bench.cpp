@@ -15,9 +15,16 @@ void add_bench(CLI::App& app) {
   bench->require_subcommand(1);
 
   auto vlm = std::make_shared<vlm::VlmBenchOptions>();
-  CLI::App* cmd = bench->add_subcommand("vlm", "InternVL3 with random weights: sgemm GFLOP/s, ViT ms per tile, "
+  CLI::App* cmd = bench->add_subcommand("vlm", "InternVL3 with random weights (or --model's): sgemm GFLOP/s, ViT ms per tile, "
                                                "LLM prefill tokens/s and its share of sgemm, peak RSS");
-  cmd->add_option("--config", vlm->config, "Model config: internvl3-2b, tiny, a JSON file, or a Hugging Face model directory (its config.json: the sizes; the weights stay random)")->capture_default_str();
+  CLI::Option* config = cmd->add_option("--config", vlm->config,
+                                         "Model config: internvl3-2b, tiny, a JSON file, or a Hugging Face model "
+                                         "directory (its config.json: the sizes; the weights stay random)")
+                            ->capture_default_str();
+  cmd->add_option("--model", vlm->model,
+                  "A Hugging Face model directory (config.json and model.safetensors or its shards): the sizes and "
+                  "the weights, every tensor checked")
+      ->excludes(config);
   cmd->add_option("--threads", vlm->threads, "Intra-op threads (0 = one, as training and the agents run; OpenBLAS uses every core)");
   cmd->add_option("--device", vlm->device, "Torch device (cpu, cuda, ...)")->capture_default_str();
   cmd->add_option("--dtype", vlm->dtype, "float32 or bfloat16")->capture_default_str();

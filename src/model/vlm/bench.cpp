@@ -3,12 +3,14 @@
 #include <sys/resource.h>
 
 #include <chrono>
+#include <filesystem>
 #include <functional>
 
 #include "common/atomic_file.h"
 #include "common/error.h"
 #include "model/torch_threads.h"
 #include "model/vlm/internvl.h"
+#include "model/vlm/weights.h"
 
 namespace sgdrive::vlm {
 
@@ -80,7 +82,8 @@ double peak_rss_mb() {
 }
 
 int run_vlm_bench(const VlmBenchOptions& o) {
-  VlmConfig config = load_vlm_config(o.config);
+  require(o.model.empty() || std::filesystem::is_directory(o.model), "--model {}: no such model directory", o.model);
+  VlmConfig config = load_vlm_config(o.model.empty() ? o.config : o.model);
   require(o.vit_tiles >= 1 && o.repeats >= 1, "--tiles and --repeats must be at least 1");
   for (int L : o.prefill_tokens)
     require(L >= 1 && L <= config.llm.max_positions, "--tokens {}: must lie in [1, {}] (llm.max_positions of '{}')",
@@ -101,6 +104,13 @@ int run_vlm_bench(const VlmBenchOptions& o) {
 
   InternVL model(config);
   init_weights(*model, o.seed);
+  if (!o.model.empty()) {  // the checkpoint's own weights, every tensor accounted for
+    const LoadReport loaded = load_weights(*model, Checkpoint::open(o.model));
+    report["weights"] = {{"model", o.model}, {"tensors", loaded.loaded.size()},
+                         {"lm_head_from_embedding", loaded.lm_head_from_embedding}};
+    fmt::print("weights: {} tensors from {}{}\n", loaded.loaded.size(), o.model,
+               loaded.lm_head_from_embedding ? " (lm_head from the embedding)" : "");
+  }
   model->to(device, dtype);
   model->eval();
 

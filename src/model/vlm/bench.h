@@ -13,6 +13,7 @@ namespace sgdrive::vlm {
 
 struct VlmBenchOptions {
   std::string config = "tiny";                  // preset name or JSON path
+  std::string model;                            // a Hugging Face model directory: its sizes and weights
   std::string device = "cpu";                   // any torch device string: cpu, cuda, cuda:1
   std::string dtype = "float32";                // float32 | bfloat16 (the network; sgemm is float32)
   int threads = 0;                              // intra-op threads; 0: one (model/torch_threads.h)
