@@ -54,7 +54,7 @@ class Tokenizer {
   // A preset shipped in configs/tokenizer/<name>.json (compiled into the binary): "tiny".
   static Tokenizer preset(const std::string& name);
   static std::vector<std::string> preset_names();
-  // A preset name, else a path to a tokenizer.json.
+  // A preset name, a path to a tokenizer.json, or a Hugging Face model directory holding one.
   static Tokenizer load(const std::string& name_or_path);
 
   // §8.3. Invalid UTF-8 is rejected (Error naming the byte offset): Python's str cannot hold it,

@@ -96,6 +96,18 @@ TEST_F(TokenizerFiles, AllThreeFormsLoadTheSameTokenizer) {
   EXPECT_EQ(from_pairs.to_json()["model"]["vocab"].begin().key(), "!");
 }
 
+TEST_F(TokenizerFiles, AModelDirectoryLoadsItsTokenizerJson) {
+  write("tokenizer.json", small_tokenizer_json(true).dump());
+  EXPECT_EQ(Tokenizer::load(dir_.string()).encode("hello world"), kHelloWorld);
+  std::filesystem::remove(dir_ / "tokenizer.json");
+  try {
+    Tokenizer::load(dir_.string());
+    ADD_FAILURE() << "a directory without tokenizer.json loaded";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("no tokenizer.json"), std::string::npos) << e.what();
+  }
+}
+
 TEST_F(TokenizerFiles, BpeMergesLowestRankFirst) {
   Tokenizer t = Tokenizer::from_tokenizer_json(write("t.json", small_tokenizer_json(true).dump()));
   // "hhello": h h e l l o: (h,e) rank 0 at position 1 beats (h,h) which has no rank -> h hello.
