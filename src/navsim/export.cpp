@@ -100,15 +100,11 @@ void write_maps(const Dataset& data, const Part& part) {
     index[location] = {{"version", "nuplan-maps-v1.0"}, {"layers", nlohmann::json::object()}};
     const fs::path file = root / location / "nuplan-maps-v1.0" / "map.gpkg";
     fs::create_directories(file.parent_path());
-    auto it = map_at.find(location);
-    if (it != map_at.end()) {
-      write_nuplan_map(*data.map(it->second), file.string(), location_epsg(location));
-    } else {
-      Map empty;
-      empty.name = location;
-      empty.finalize();
-      write_nuplan_map(empty, file.string(), location_epsg(location));
-    }
+    Map empty;
+    empty.name = location;
+    empty.finalize();
+    const auto it = map_at.find(location);
+    write_nuplan_map(it != map_at.end() ? *data.map(it->second) : empty, file.string(), location_epsg(location));
   }
   write_file_atomic((root / (std::string(kNuplanMapVersion) + ".json")).string(), index.dump(2) + "\n");
 }

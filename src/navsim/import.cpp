@@ -138,25 +138,25 @@ ImportedLog import_log(const NavsimImportOptions& o, const fs::path& file, const
   out.location = log.log.map_name;
   if (auto it = names.find(out.location); it != names.end()) log.log.map_name = it->second;
   out.frames = int64_t(log.log.frames.size());
-  const NavsimSceneFilter& f = o.filter;
+  // The filter's windows are sgdrive's (import_navsim checks 4 + 10 frames): the route is checked
+  // here, after the token list, so that a requested scene without a route is counted as filtered.
   const int n = int(log.log.frames.size());
   std::vector<bool> sensors_needed(size_t(n), false);
-  for (int first = 0; first + f.num_frames() <= n; first += f.interval()) {
-    const Frame& current = log.log.frames[size_t(first + f.num_history_frames - 1)];
-    if (tokens && !tokens->count(current.token)) continue;
-    if (f.has_route && current.roadblock_ids.empty()) {
-      out.filtered.push_back({current.token, log.log.name, o.split, "no route"});
+  for (const SceneMetadata& window : scene_windows(log.log, o.split, o.filter.interval(), false)) {
+    if (tokens && !tokens->count(window.token)) continue;
+    if (o.filter.has_route && log.log.frames[size_t(window.first_frame + Scene::kCurrentFrame)].roadblock_ids.empty()) {
+      out.filtered.push_back({window.token, log.log.name, o.split, "no route"});
       continue;
     }
-    out.scenes.push_back({current.token, log.log.name, log.log.map_name, o.split, first});
-    for (int k = 0; k < f.num_history_frames; ++k) sensors_needed[size_t(first + k)] = true;
+    out.scenes.push_back(window);
+    for (int k = 0; k < Scene::kNumHistoryFrames; ++k) sensors_needed[size_t(window.first_frame + k)] = true;
   }
   if (!o.sensors_dir.empty()) {
     std::vector<bool> complete(size_t(n), true);
     for (int i = 0; i < n; ++i)
       if (sensors_needed[size_t(i)]) complete[size_t(i)] = load_sensors(o, log.sensors[size_t(i)], log.log.frames[size_t(i)], out);
     for (const SceneMetadata& scene : out.scenes)
-      for (int k = 0; k < f.num_history_frames; ++k)
+      for (int k = 0; k < Scene::kNumHistoryFrames; ++k)
         if (!complete[size_t(scene.first_frame + k)]) {
           out.scenes_missing_sensors.push_back(scene.token);
           break;

@@ -30,6 +30,21 @@ std::array<double, 9> rotation_matrix(double w, double x, double y, double z) {
           2 * (x * z - w * y),     2 * (y * z + w * x),     1 - 2 * (x * x + y * y)};
 }
 
+std::array<double, 9> matmul3(const std::array<double, 9>& a, const std::array<double, 9>& b) {
+  std::array<double, 9> c{};
+  for (size_t i = 0; i < 3; ++i)
+    for (size_t j = 0; j < 3; ++j)
+      for (size_t k = 0; k < 3; ++k) c[3 * i + j] += a[3 * i + k] * b[3 * k + j];
+  return c;
+}
+
+std::array<double, 3> apply3(const std::array<double, 9>& a, const std::array<double, 3>& v) {
+  std::array<double, 3> out{};
+  for (size_t i = 0; i < 3; ++i)
+    for (size_t k = 0; k < 3; ++k) out[i] += a[3 * i + k] * v[k];
+  return out;
+}
+
 namespace {
 
 using pickle::Value;
@@ -188,14 +203,11 @@ OpenSceneSensors sensors(const FrameReader& f) {
     const std::vector<double> r = exactly("sensor2lidar_rotation", 9), t = exactly("sensor2lidar_translation", 3);
     const std::vector<double> k = exactly("cam_intrinsic", 9);
     std::copy(k.begin(), k.end(), c.calibration.intrinsics.begin());
-    const auto& R = s.lidar2ego_rotation;
-    for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < 3; ++j)
-        c.calibration.sensor2ego_rotation[size_t(3 * i + j)] =
-            R[size_t(3 * i)] * r[size_t(j)] + R[size_t(3 * i + 1)] * r[size_t(3 + j)] + R[size_t(3 * i + 2)] * r[size_t(6 + j)];
-      c.calibration.sensor2ego_translation[size_t(i)] = R[size_t(3 * i)] * t[0] + R[size_t(3 * i + 1)] * t[1] +
-                                                        R[size_t(3 * i + 2)] * t[2] + s.lidar2ego_translation[size_t(i)];
-    }
+    std::array<double, 9> sensor2lidar{};
+    std::copy(r.begin(), r.end(), sensor2lidar.begin());
+    c.calibration.sensor2ego_rotation = matmul3(s.lidar2ego_rotation, sensor2lidar);
+    const std::array<double, 3> rotated = apply3(s.lidar2ego_rotation, {t[0], t[1], t[2]});
+    for (size_t i = 0; i < 3; ++i) c.calibration.sensor2ego_translation[i] = rotated[i] + s.lidar2ego_translation[i];
     if (const Value* d = cam.find("distortion"); d && !d->is(Value::Kind::none))
       c.calibration.distortion = pickle::numbers(*d, what + ".distortion");
     // sgdrive's exports keep the calibration as stored (export-navsim): prefer it, bit for bit.

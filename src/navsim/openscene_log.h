@@ -46,4 +46,8 @@ double pyquaternion_yaw(double w, double x, double y, double z);
 // A quaternion (w, x, y, z) as a row-major rotation matrix (pyquaternion's rotation_matrix).
 std::array<double, 9> rotation_matrix(double w, double x, double y, double z);
 
+// Row-major 3x3 products (sums in index order): a * b, and a applied to v.
+std::array<double, 9> matmul3(const std::array<double, 9>& a, const std::array<double, 9>& b);
+std::array<double, 3> apply3(const std::array<double, 9>& a, const std::array<double, 3>& v);
+
 }  // namespace sgdrive

@@ -66,14 +66,6 @@ std::vector<double> homogeneous(const std::array<double, 9>& R, const std::array
   return {R[0], R[1], R[2], t[0], R[3], R[4], R[5], t[1], R[6], R[7], R[8], t[2], 0, 0, 0, 1};
 }
 
-std::array<double, 9> matmul(const std::array<double, 9>& A, const std::array<double, 9>& B) {
-  std::array<double, 9> C{};
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j)
-      for (int k = 0; k < 3; ++k) C[size_t(3 * i + j)] += A[size_t(3 * i + k)] * B[size_t(3 * k + j)];
-  return C;
-}
-
 void numbers(pickle::Writer& w, const std::vector<double>& v) { w.array(v, {int64_t(v.size())}); }
 template <size_t N>
 std::vector<double> vec(const std::array<double, N>& a) {
@@ -109,10 +101,10 @@ void write_cameras(pickle::Writer& w, const Log& log, const Frame& f, const std:
   w.begin_dict();
   for (const CameraImage& cam : f.sensors.cameras) {
     const CameraCalibration& c = cam.calibration;
-    const std::array<double, 9> R = matmul(Rt, c.sensor2ego_rotation);
-    std::array<double, 3> t{};
-    for (int i = 0; i < 3; ++i)
-      for (int k = 0; k < 3; ++k) t[size_t(i)] += Rt[size_t(3 * i + k)] * (c.sensor2ego_translation[size_t(k)] - lidar_t[size_t(k)]);
+    const std::array<double, 9> R = matmul3(Rt, c.sensor2ego_rotation);
+    const std::array<double, 3> t = apply3(Rt, {c.sensor2ego_translation[0] - lidar_t[0],
+                                                c.sensor2ego_translation[1] - lidar_t[1],
+                                                c.sensor2ego_translation[2] - lidar_t[2]});
     w.string(camera_folder(cam.name));
     w.begin_dict();
     w.string("data_path"), w.string(log.name + "/" + camera_folder(cam.name) + "/" + f.token + ".jpg");
@@ -166,7 +158,7 @@ void write_frame(pickle::Writer& w, const Log& log, size_t i, const OpenSceneWri
   w.string("ego2global_rotation"), numbers(w, vec(q));
   w.string("ego2global"), w.array(homogeneous(ego_R, ego_t), {4, 4});
   w.string("lidar2ego"), w.array(homogeneous(lidar_R, lidar_t), {4, 4});
-  w.string("lidar2global"), w.array(homogeneous(matmul(ego_R, lidar_R), {0, 0, 0}), {4, 4});
+  w.string("lidar2global"), w.array(homogeneous(matmul3(ego_R, lidar_R), {0, 0, 0}), {4, 4});
   w.string("ego_dynamic_state");
   w.begin_list();
   for (double v : {f.ego.velocity.x, f.ego.velocity.y, f.ego.acceleration.x, f.ego.acceleration.y}) w.real(v);

@@ -5,8 +5,7 @@
 set -u
 sgdrive=$1
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
-status=0
-fail() { echo "FAIL: $*"; status=1; }
+source "$(dirname "$0")/expect_error.bash"
 field() { sed -n "s/^  \"$2\": \([^,]*\),\{0,1\}$/\1/p" "$1"; }
 
 "$sgdrive" bench train --config tiny --steps 2 --out "$tmp/full.json" > "$tmp/full.txt" || fail "bench train tiny"
@@ -36,12 +35,6 @@ awk -v gb="$(field "$tmp/full.json" parameter_state_gb)" -v p="$params" -v t="$t
 awk -v s="$(field "$tmp/full.json" step_s)" -v f="$(field "$tmp/full.json" forward_s)" -v b="$(field "$tmp/full.json" backward_s)" \
   'BEGIN { exit !(s > 0 && f > 0 && b > 0 && f + b <= s) }' || fail "step times $(cat "$tmp/full.json")"
 
-expect_error() {  # expect_error "<text the message must contain>" command...
-  local want=$1; shift
-  local out rc
-  out=$("$@" 2>&1); rc=$?
-  if [ "$rc" -ne 1 ] || ! grep -qF -- "$want" <<<"$out"; then fail "'$*' -> rc=$rc, output: $out (wanted rc 1 and '$want')"; fi
-}
 expect_error "--llm-layers 3: 'tiny' has 2 decoder layers" "$sgdrive" bench train --config tiny --llm-layers 3 --out "$tmp/none.json"
 expect_error "--steps must be at least 1" "$sgdrive" bench train --config tiny --steps 0
 expect_error "missing.json" "$sgdrive" bench train --config "$tmp/missing.json"

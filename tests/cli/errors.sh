@@ -3,16 +3,7 @@
 set -u
 sgdrive=$1
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
-status=0
-
-expect_error() {  # expect_error "<text the message must contain>" command...
-  local want=$1; shift
-  local out rc
-  out=$("$@" 2>&1); rc=$?
-  if [ "$rc" -ne 1 ] || ! grep -qF -- "$want" <<<"$out"; then
-    echo "FAIL: '$*' -> rc=$rc, output: $out (wanted rc 1 and '$want')"; status=1
-  fi
-}
+source "$(dirname "$0")/expect_error.bash"
 
 expect_error "unknown world preset 'nope'" "$sgdrive" generate --preset nope --out "$tmp/x.sqlite"
 echo '{"name": "t", "splits": {"test": {"towns": 1}}, "typo_key": 3}' > "$tmp/bad.json"

@@ -5,8 +5,7 @@
 set -u
 sgdrive=$1 src=$2
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
-status=0
-fail() { echo "FAIL: $*"; status=1; }
+source "$src/tests/cli/expect_error.bash"
 export SGDRIVE_QUIET=1
 
 /usr/bin/python3 "$src/tests/navsim/fixtures/navsim_download.py" "$tmp" || { echo "FAIL: fixture script"; exit 1; }
@@ -28,20 +27,16 @@ tokens=$("$sgdrive" info --data "$tmp/navtest.sqlite" --list navtest | tr '\n' '
   --out "$tmp/human.csv" >/dev/null 2>&1 || fail "evaluate on the imported data set"
 [ "$(wc -l < "$tmp/human.csv")" -eq 4 ] || fail "evaluate wrote $(wc -l < "$tmp/human.csv") lines, expected 4"
 
-expect_error() {  # expect_error "<text the message must contain>" command...
-  local want=$1; shift
-  local out rc
-  out=$("$@" 2>&1); rc=$?
-  if [ "$rc" -ne 1 ] || ! grep -qF -- "$want" <<<"$out"; then
-    fail "'$*' -> rc=$rc, output: $out (wanted rc 1 and '$want')"
-  fi
+# A failed import leaves no output file.
+expect_failed_import() {
+  expect_error "$@"
   [ -e "$tmp/bad.sqlite" ] && fail "a failed import left $tmp/bad.sqlite"
 }
-expect_error "log_names: 1 of the 3 logs" "$sgdrive" import-navsim --split navtest --out "$tmp/bad.sqlite"
+expect_failed_import "log_names: 1 of the 3 logs" "$sgdrive" import-navsim --split navtest --out "$tmp/bad.sqlite"
 printf 'tokens: [a\nhas_route: maybe\n' > "$tmp/broken.yaml"
-expect_error "$tmp/broken.yaml:1: tokens: a flow list must close" \
+expect_failed_import "$tmp/broken.yaml:1: tokens: a flow list must close" \
   "$sgdrive" import-navsim --logs "$tmp/navsim_logs/test" --split "$tmp/broken.yaml" --out "$tmp/bad.sqlite"
 mkdir -p "$tmp/badlogs" && cp "$tmp/bad_logs/truncated.pkl" "$tmp/badlogs/"
-expect_error "$tmp/badlogs/truncated.pkl" "$sgdrive" import-navsim --logs "$tmp/badlogs" --out "$tmp/bad.sqlite"
-expect_error "no such log folder" "$sgdrive" import-navsim --logs "$tmp/nowhere" --out "$tmp/bad.sqlite"
+expect_failed_import "$tmp/badlogs/truncated.pkl" "$sgdrive" import-navsim --logs "$tmp/badlogs" --out "$tmp/bad.sqlite"
+expect_failed_import "no such log folder" "$sgdrive" import-navsim --logs "$tmp/nowhere" --out "$tmp/bad.sqlite"
 exit $status

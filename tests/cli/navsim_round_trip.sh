@@ -4,8 +4,7 @@
 set -u
 sgdrive=$1 src=$2
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
-status=0
-fail() { echo "FAIL: $*"; status=1; }
+source "$src/tests/cli/expect_error.bash"
 export SGDRIVE_QUIET=1
 . "$src/tests/cli/mini_world.bash"
 
