@@ -146,11 +146,15 @@ std::vector<Stage> run_frame(Models& m, const InferenceConfig& c, const FrameInp
                     2.0 * double(parameters(*m.encoder))});
   const torch::Tensor mask = world_model::attention_bias(in.layouts, in.key_valid, c.world.mask);
   stages.push_back({"attention mask", timer.lap()});
-  const torch::Tensor hidden = m.vlm->prefill(embeddings, mask);
-  stages.push_back({"LLM prefill", timer.lap(), vlm::prefill_flops(c.vlm.llm, in.input_ids.size(1)), false,
+  // As the agent runs it (SGDriveRows::queries): the last layer on the query rows alone.
+  const torch::Tensor query_rows = m.vlm->prefill(embeddings, mask, {}, nullptr, in.positions);
+  stages.push_back({"LLM prefill", timer.lap(),
+                    vlm::prefill_flops(c.vlm.llm, {in.input_ids.size(1), in.positions.size(1),
+                                                      vlm::scored_pairs(mask, c.vlm.llm.heads),
+                                                      vlm::scored_pairs(mask.index_select(2, in.positions[0]),
+                                                                        c.vlm.llm.heads)}), false,
                     2.0 * double(parameters(*m.vlm->language_model))});
-  const planner::PlannerInputs inputs{world_model::gather_query_states(hidden, in.positions, counts), in.status,
-                                      in.history};
+  const planner::PlannerInputs inputs{world_model::split_query_states(query_rows, counts), in.status, in.history};
   stages.push_back({"query extraction", timer.lap()});
   const planner::PlannerContext context = m.planner->context(inputs);
   stages.push_back({"planner context (E, cross K/V)", timer.lap(), context_flops(c.planner, counts), false,

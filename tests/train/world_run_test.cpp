@@ -167,6 +167,32 @@ TEST_F(WorldRunTest, StructuredMaskIsolatesQueryGroupsThroughTheWholeNetwork) {
   }
 }
 
+// Inference's forward (the last layer on the query rows alone) gives the full forward's query
+// states, for a padded batch of two chats of different lengths.
+TEST_F(WorldRunTest, QueryRowsAloneEqualTheFullForwardsQueryStates) {
+  const WorldRunConfig config = parse_world_run_config(config_json(1, 1), "test");
+  const std::vector<WorldSample> samples = load_world_samples(Dataset(data_), "train", config.features, 2, 2);
+  const Tokenizer tok = Tokenizer::preset("tiny");
+  const BatchFormat format = batch_format(config, tok, true);
+  const WorldExample a = trajectory_example(samples[0], format), b = trajectory_example(samples[1], format);
+  const WorldBatch batch = make_world_batch({&a, &b}, format, false);
+  ASSERT_FALSE(batch.key_valid.all().item<bool>());  // padded: the samples' query rows differ
+  torch::NoGradGuard no_grad;
+  SGDrive model = make_sgdrive(config);
+  const SGDriveOutput full = model->forward(batch);
+  const SGDriveOutput rows = model->forward(batch, nullptr, {}, SGDriveRows::queries);
+  EXPECT_FALSE(rows.hidden.defined());
+  for (QueryGroup g : kAllQueryGroups) {
+    ASSERT_EQ(rows.states[g].defined(), full.states[g].defined()) << int(g);
+    if (full.states[g].defined())
+      EXPECT_LT((rows.states[g] - full.states[g]).abs().max().item<double>(), 1e-5) << int(g);
+  }
+  vlm::KvCache cache;
+  EXPECT_THROW(model->forward(batch, &cache, {}, SGDriveRows::queries), Error);
+  const WorldExample qa = qa_example(samples[1], 0, format);
+  EXPECT_THROW(model->forward(make_world_batch({&qa}, format, false), nullptr, {}, SGDriveRows::queries), Error);
+}
+
 // The text trajectory's decoding (Table 3): greedy tokens from the KV cache of a structured-mask
 // prefill equal those of full recomputation, each token appended to the prompt and the whole
 // sequence run again (the answer rows are plain causal, §5.1).

@@ -118,6 +118,28 @@ TEST(Decoder, ChunkedPrefillWithCacheEqualsOnePass) {
   EXPECT_TRUE(torch::allclose(torch::cat({first, second}, 1), whole, 1e-5, 1e-5));
 }
 
+TEST(Decoder, RowsAskedForEqualTheFullPrefillsRows) {
+  InternVL model = small_model();
+  torch::NoGradGuard no_grad;
+  torch::Tensor x = random_embeddings(2, 9, 5);
+  torch::Tensor mask = causal_mask(9, 0, torch::kFloat).clone();
+  mask[0][0][7][2] = -INFINITY;  // a structured-style block, so the mask's rows must follow the rows asked for
+  const torch::Tensor rows = torch::tensor({8, 2, 7, 5, 0, 7}).view({2, 3});
+  KvCache full_cache, rows_cache;
+  const torch::Tensor whole = model->prefill(x, mask, {}, &full_cache);
+  const torch::Tensor some = model->prefill(x, mask, {}, &rows_cache, rows);
+  ASSERT_EQ(some.sizes().vec(), (std::vector<int64_t>{2, 3, 32}));
+  EXPECT_TRUE(torch::allclose(some, gather_positions(whole, rows), 1e-5, 1e-5));
+  // The cache still holds every row's keys and values in every layer.
+  EXPECT_EQ(rows_cache.length(), 9);
+  for (size_t i = 0; i < full_cache.keys.size(); ++i) {
+    EXPECT_TRUE(torch::allclose(rows_cache.keys[i], full_cache.keys[i], 1e-5, 1e-5)) << i;
+    EXPECT_TRUE(torch::allclose(rows_cache.values[i], full_cache.values[i], 1e-5, 1e-5)) << i;
+  }
+  EXPECT_THROW(model->prefill(x, mask, {}, nullptr, torch::tensor({9, 0}).view({2, 1})), sgdrive::Error);
+  EXPECT_THROW(model->prefill(x, mask, {}, nullptr, torch::tensor({1, 2, 3})), sgdrive::Error);
+}
+
 TEST(Decoder, BlockedPositionHasNoInfluence) {
   InternVL model = small_model();
   torch::NoGradGuard no_grad;

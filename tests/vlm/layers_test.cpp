@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "model/vlm/attention.h"
 #include "model/vlm/internvl.h"
@@ -67,6 +68,52 @@ TEST(Attention, CausalMaskAllowsThePastOnly) {
   ASSERT_EQ(m.sizes().vec(), (std::vector<int64_t>{1, 1, 2, 5}));
   for (int i = 0; i < 2; ++i)
     for (int j = 0; j < 5; ++j) EXPECT_EQ(m[0][0][i][j].item<float>(), j <= 3 + i ? 0.0f : -INFINITY) << i << j;
+}
+
+// attention() written out densely over every key, in double: the reference for the chunked form.
+torch::Tensor dense_attention(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,
+                              const torch::Tensor& mask) {
+  const int64_t group = q.size(1) / k.size(1);
+  torch::Tensor kk = k.repeat_interleave(group, 1), vv = v.repeat_interleave(group, 1);
+  torch::Tensor scores = torch::matmul(q, kk.transpose(-1, -2)) / std::sqrt(double(q.size(3))) + mask;
+  return torch::matmul(torch::softmax(scores, -1), vv);
+}
+
+TEST(Attention, ChunksScoreOnlyTheKeysTheirRowsMaySee) {
+  // Causal over 600 rows: chunks of 256 rows see keys up to their last row.
+  const torch::Tensor causal = causal_mask(600, 0, torch::kFloat);
+  const std::vector<AttentionChunk> chunks = attention_chunks(1, 4, 600, 600, causal);
+  ASSERT_EQ(chunks.size(), 3u);
+  EXPECT_EQ(chunks[0].begin, 0);
+  EXPECT_EQ(chunks[0].keys, 256);
+  EXPECT_EQ(chunks[1].keys, 512);
+  EXPECT_EQ(chunks[2].rows, 600 - 512);
+  EXPECT_EQ(chunks[2].keys, 600);
+  EXPECT_EQ(scored_pairs(causal, 4), 256.0 * 256 + 256.0 * 512 + 88.0 * 600);
+  // Without a mask: one chunk over every key.
+  const std::vector<AttentionChunk> open = attention_chunks(1, 4, 600, 600, torch::Tensor());
+  ASSERT_EQ(open.size(), 1u);
+  EXPECT_EQ(open[0].keys, 600);
+  // A row that may see no key at all softmaxes over every key, so its chunk keeps them all.
+  torch::Tensor blind = causal.clone();
+  blind[0][0][3].fill_(std::numeric_limits<float>::lowest());
+  EXPECT_EQ(attention_chunks(1, 4, 600, 600, blind)[0].keys, 600);
+}
+
+TEST(Attention, ChunkedEqualsDenseUnderCausalStructuredAndBlindMasks) {
+  const int64_t B = 2, H = 4, Hkv = 2, L = 530, S = 530, D = 8;
+  torch::Tensor q = random({B, H, L, D}, 5), k = random({B, Hkv, S, D}, 6), v = random({B, Hkv, S, D}, 7);
+  const double lowest = std::numeric_limits<float>::lowest();
+  torch::Tensor causal = causal_mask(L, 0, torch::kDouble);
+  // Structured-style: the dtype's lowest instead of -inf, a block no later row reads, a row of the
+  // second sample that sees nothing (uniform over every key, as a dense softmax gives).
+  torch::Tensor structured = torch::zeros({B, 1, L, S}, torch::kDouble).masked_fill(causal.ne(0), lowest);
+  structured.narrow(2, 300, L - 300).narrow(3, 200, 50).fill_(lowest);
+  structured[1][0][270].fill_(lowest);
+  for (const torch::Tensor& mask : {causal, structured}) {
+    const torch::Tensor got = attention(q, k, v, mask), expected = dense_attention(q, k, v, mask);
+    EXPECT_LT((got - expected).abs().max().item<double>(), 1e-5);
+  }
 }
 
 TEST(Rope, MatchesTheFormula) {

@@ -9,13 +9,52 @@ namespace sgdrive::vlm {
 namespace {
 
 // Query rows per chunk so one chunk's float32 scores stay near 256 MB: a 5k-token prefill of the
-// 2B model would otherwise hold 12 × 5000² floats (1.2 GB) per layer at once.
-int64_t query_chunk(int64_t batch, int64_t heads, int64_t keys) {
+// 2B model would otherwise hold 12 × 5000² floats (1.2 GB) per layer at once. Under a mask, at most
+// kMaskedChunk rows, so that the keys no row of a chunk may see can be dropped (keys_seen): a
+// causal mask then costs about half the L×L square (measured: 256 rows beat 128 and one chunk on
+// the tiny 847-token prefill).
+constexpr int64_t kMaskedChunk = 256;
+
+int64_t query_chunk(int64_t batch, int64_t heads, int64_t keys, bool masked) {
   const int64_t budget = int64_t(64) << 20;  // floats
-  return std::max<int64_t>(1, budget / std::max<int64_t>(1, batch * heads * keys));
+  const int64_t rows = std::max<int64_t>(1, budget / std::max<int64_t>(1, batch * heads * keys));
+  return masked ? std::min(kMaskedChunk, rows) : rows;
+}
+
+// A mask entry below this blocks its key: -inf, or the float / bfloat16 lowest that HF-style masks
+// use (sgdrive.md §5.2). Such a key's exp(score + mask - row max) is exactly 0 in float32.
+constexpr double kBlocked = -1e38;
+
+// Keys 0 .. n-1 hold every key some row of mask_rows [B|1, H|1, rows, S] may see: those past it add
+// exactly 0 to each softmax sum and 0 · v to each output, so leaving them out changes nothing. A row
+// that sees no key at all softmaxes uniformly over every key, so such a chunk keeps them all.
+int64_t keys_seen(const torch::Tensor& mask_rows) {
+  const int64_t all = mask_rows.size(3);
+  const torch::Tensor allowed = mask_rows.gt(kBlocked);
+  if (!allowed.any(-1).all().item<bool>()) return all;
+  const torch::Tensor seen = allowed.flatten(0, 2).any(0);  // [S]
+  return seen.nonzero().max().item<int64_t>() + 1;
 }
 
 }  // namespace
+
+std::vector<AttentionChunk> attention_chunks(int64_t batch, int64_t heads, int64_t length, int64_t keys,
+                                             const torch::Tensor& mask) {
+  const int64_t chunk = query_chunk(batch, heads, keys, mask.defined());
+  std::vector<AttentionChunk> chunks;
+  for (int64_t begin = 0; begin < length; begin += chunk) {
+    const int64_t rows = std::min(chunk, length - begin);
+    chunks.push_back({begin, rows, mask.defined() ? keys_seen(mask.narrow(2, begin, rows)) : keys});
+  }
+  return chunks;
+}
+
+double scored_pairs(const torch::Tensor& mask, int64_t heads) {
+  double pairs = 0;
+  for (const AttentionChunk& c : attention_chunks(mask.size(0), heads, mask.size(2), mask.size(3), mask))
+    pairs += double(c.rows) * double(c.keys);
+  return pairs;
+}
 
 torch::Tensor attention(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,
                         const torch::Tensor& mask) {
@@ -34,16 +73,15 @@ torch::Tensor attention(const torch::Tensor& q, const torch::Tensor& k, const to
   // one matmul without copying K/V `group` times.
   const torch::Tensor kt = k.transpose(-1, -2);
   const double scale = 1.0 / std::sqrt(double(D));
-  const int64_t chunk = query_chunk(B, H, S);
   std::vector<torch::Tensor> outputs;
-  for (int64_t begin = 0; begin < L; begin += chunk) {
-    const int64_t rows = std::min(chunk, L - begin);
+  for (const AttentionChunk& c : attention_chunks(B, H, L, S, mask)) {
     // Scaling q (rows × D) is cheaper than scaling the scores (rows × S); the mask is added in place.
-    torch::Tensor qc = (q.narrow(2, begin, rows) * scale).reshape({B, Hkv, group * rows, D});
-    torch::Tensor scores = torch::matmul(qc, kt).view({B, H, rows, S}).to(torch::kFloat);
-    if (mask.defined()) scores.add_(mask.narrow(2, begin, rows));
-    torch::Tensor probs = torch::softmax(scores, -1).to(q.scalar_type()).view({B, Hkv, group * rows, S});
-    outputs.push_back(torch::matmul(probs, v).view({B, H, rows, D}));
+    torch::Tensor qc = (q.narrow(2, c.begin, c.rows) * scale).reshape({B, Hkv, group * c.rows, D});
+    torch::Tensor scores =
+        torch::matmul(qc, kt.narrow(-1, 0, c.keys)).view({B, H, c.rows, c.keys}).to(torch::kFloat);
+    if (mask.defined()) scores.add_(mask.narrow(2, c.begin, c.rows).narrow(3, 0, c.keys));
+    torch::Tensor probs = torch::softmax(scores, -1).to(q.scalar_type()).view({B, Hkv, group * c.rows, c.keys});
+    outputs.push_back(torch::matmul(probs, v.narrow(2, 0, c.keys)).view({B, H, c.rows, D}));
   }
   return outputs.size() == 1 ? outputs[0] : torch::cat(outputs, 2);
 }

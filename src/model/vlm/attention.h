@@ -4,6 +4,8 @@
 
 #include <torch/torch.h>
 
+#include <vector>
+
 namespace sgdrive::vlm {
 
 // q: [B, H, L, D]; k, v: [B, Hkv, S, D] with H a multiple of Hkv: query head h reads KV head
@@ -12,6 +14,19 @@ namespace sgdrive::vlm {
 // Softmax runs in float32 and is cast back to q's dtype (§3). Returns [B, H, L, D].
 torch::Tensor attention(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,
                         const torch::Tensor& mask);
+
+// The query chunks attention() scores one at a time: rows begin .. begin+rows-1 against keys
+// 0 .. keys-1, the keys past the last one the chunk's rows may see under `mask` being left out
+// (exactly: they would add exp(-inf) = 0). For `batch` × `heads` queries of `length` rows and
+// `keys` keys; mask as in attention(), undefined = every key.
+struct AttentionChunk {
+  int64_t begin, rows, keys;
+};
+std::vector<AttentionChunk> attention_chunks(int64_t batch, int64_t heads, int64_t length, int64_t keys,
+                                             const torch::Tensor& mask);
+// The query-key pairs attention() scores per batch row and query head under `mask` [1, 1, L, S],
+// for `heads` query heads: Σ rows × keys over attention_chunks.
+double scored_pairs(const torch::Tensor& mask, int64_t heads);
 
 // Causal additive mask [1, 1, L, past + L] for L new tokens after `past` cached ones: query i may
 // see keys 0 .. past + i.

@@ -61,13 +61,15 @@ double vit_flops(const VlmConfig& c, int tiles) {
   return tiles * (patch + v.layers * layer + projector);
 }
 
-// The attention counts the full L×L square, which is what attention() computes before masking.
-double prefill_flops(const LlmConfig& c, int64_t L) {
+double prefill_flops(const LlmConfig& c, const PrefillShape& shape) {
   const double h = c.hidden, q = double(c.heads) * c.head_dim, kv = double(c.kv_heads) * c.head_dim;
-  const double projections = 2.0 * L * h * (2 * q + 2 * kv);
-  const double mlp = 2.0 * L * 3 * h * c.intermediate;
-  const double scores = 2.0 * 2 * double(L) * L * q;
-  return c.layers * (projections + mlp + scores);
+  const double L = double(shape.tokens);
+  // One layer whose queries, attention output and MLP run on `rows` rows: K/V projections over all
+  // L, then QKᵀ and PV over the scored pairs.
+  auto layer = [&](double rows, double pairs) {
+    return 2.0 * L * h * 2 * kv + 2.0 * rows * h * (2 * q + 3 * c.intermediate) + 2.0 * 2 * pairs * q;
+  };
+  return (c.layers - 1) * layer(L, shape.pairs) + layer(double(shape.kept), shape.last_pairs);
 }
 
 double peak_rss_mb() {
@@ -123,7 +125,8 @@ int run_vlm_bench(const VlmBenchOptions& o) {
   for (int L : o.prefill_tokens) {
     torch::Tensor x = torch::randn({1, L, config.llm.hidden}, torch::TensorOptions().device(device).dtype(dtype));
     const double seconds = best_seconds(o.repeats, device, [&] { model->prefill(x); });
-    const double gflops = prefill_flops(config.llm, L) / seconds / 1e9;
+    const double pairs = scored_pairs(causal_mask(L, 0, torch::kFloat), config.llm.heads);
+    const double gflops = prefill_flops(config.llm, {L, L, pairs, pairs}) / seconds / 1e9;
     report["prefill"].push_back({{"tokens", L}, {"seconds", seconds}, {"tokens_per_s", L / seconds},
                                  {"gflops", gflops}, {"sgemm_fraction", gflops / sgemm}});
     fmt::print("{:<28} {:>10.1f} tok/s    {:>7.1f} GFLOP/s  {:>5.1f}% of sgemm  ({:.2f} s)\n",

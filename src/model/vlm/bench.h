@@ -48,8 +48,15 @@ class LapTimer {
 double sgemm_gflops(const std::string& device);
 // Matmul FLOPs (2 per multiply-add) of the vision tower and projector for `tiles` tiles.
 double vit_flops(const VlmConfig& config, int tiles);
-// Matmul FLOPs of a prefill of `tokens` tokens up to the final norm (no LM head, as SGDrive runs it).
-double prefill_flops(const LlmConfig& config, int64_t tokens);
+// A prefill's shape as attention() and the decoder run it: `tokens` rows, of which the last layer
+// keeps `kept` (Qwen2ModelImpl's rows), and the query-key pairs scored per head in each layer
+// but the last (`pairs`) and in the last (`last_pairs`), from scored_pairs (attention.h).
+struct PrefillShape {
+  int64_t tokens = 0, kept = 0;
+  double pairs = 0, last_pairs = 0;
+};
+// Matmul FLOPs of that prefill up to the final norm (no LM head, as SGDrive runs it).
+double prefill_flops(const LlmConfig& config, const PrefillShape& shape);
 double peak_rss_mb();
 
 }  // namespace sgdrive::vlm

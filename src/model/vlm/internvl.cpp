@@ -50,8 +50,8 @@ torch::Tensor InternVLImpl::embed(const torch::Tensor& input_ids, const torch::T
 }
 
 torch::Tensor InternVLImpl::prefill(const torch::Tensor& embeddings, const torch::Tensor& mask,
-                                    const torch::Tensor& positions, KvCache* cache) {
-  return language_model->model->forward(embeddings, mask, positions, cache);
+                                    const torch::Tensor& positions, KvCache* cache, const torch::Tensor& rows) {
+  return language_model->model->forward(embeddings, mask, positions, cache, rows);
 }
 
 torch::Tensor InternVLImpl::logits(const torch::Tensor& hidden) { return language_model->lm_head(hidden); }
@@ -89,15 +89,6 @@ GenerationResult InternVLImpl::decode(torch::Tensor hidden, KvCache& cache, cons
   if (options.keep_logits)
     result.logits = step_logits.empty() ? torch::zeros({0, config_.llm.vocab_size}) : torch::stack(step_logits);
   return result;
-}
-
-torch::Tensor gather_positions(const torch::Tensor& hidden, const torch::Tensor& positions) {
-  require(positions.dim() == 2 && positions.size(0) == hidden.size(0), "positions must be [batch {}, K]",
-          hidden.size(0));
-  torch::Tensor index = positions.to(hidden.device(), torch::kLong);
-  require(index.numel() == 0 || (index.min().item<int64_t>() >= 0 && index.max().item<int64_t>() < hidden.size(1)),
-          "positions must lie in [0, {})", hidden.size(1));
-  return hidden.gather(1, index.unsqueeze(-1).expand({-1, -1, hidden.size(2)}));
 }
 
 namespace {

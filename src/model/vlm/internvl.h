@@ -54,9 +54,11 @@ class InternVLImpl : public torch::nn::Module {
 
   // The decoder over embeddings [B, L, hidden] → hidden states after the final RMSNorm (the state
   // SGDrive reads, sgdrive.md §3). mask: undefined = causal, else additive [B, 1|heads, L, past+L]
-  // float (0 / -inf, sgdrive.md §5.2); positions: undefined = past .. past+L-1; cache: optional.
+  // float (0 / -inf, sgdrive.md §5.2); positions: undefined = past .. past+L-1; cache: optional;
+  // rows: undefined = every row's state, else only the rows [B, K] asked for (Qwen2ModelImpl).
   torch::Tensor prefill(const torch::Tensor& embeddings, const torch::Tensor& mask = {},
-                        const torch::Tensor& positions = {}, KvCache* cache = nullptr);
+                        const torch::Tensor& positions = {}, KvCache* cache = nullptr,
+                        const torch::Tensor& rows = {});
 
   torch::Tensor logits(const torch::Tensor& hidden);  // lm_head
 
@@ -82,9 +84,6 @@ TORCH_MODULE(InternVL);
 // sequence order, by the rows of `rows` (any shape [..., H]); the counts must match.
 torch::Tensor replace_token_rows(const torch::Tensor& embeddings, const torch::Tensor& input_ids, int64_t token_id,
                                  const torch::Tensor& rows);
-
-// hidden [B, L, H] at positions [B, K] (int64) → [B, K, H].
-torch::Tensor gather_positions(const torch::Tensor& hidden, const torch::Tensor& positions);
 
 // Random initialisation for training from scratch: matrices (and the CLS / position tables)
 // N(0, 0.02), biases 0, norm weights 1, layer scales 0.1 (InternViT's initializer_factor, §1).

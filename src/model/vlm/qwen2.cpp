@@ -4,6 +4,16 @@
 
 namespace sgdrive::vlm {
 
+namespace {
+
+// t [B|1, X, L, Y] (a mask or a RoPE table) at the rows [B, K] of its dim 2 → [B, X, K, Y].
+torch::Tensor rows_of(const torch::Tensor& t, const torch::Tensor& rows) {
+  const int64_t B = rows.size(0), K = rows.size(1);
+  return t.expand({B, t.size(1), t.size(2), t.size(3)}).gather(2, rows.view({B, 1, K, 1}).expand({B, t.size(1), K, t.size(3)}));
+}
+
+}  // namespace
+
 Qwen2RmsNormImpl::Qwen2RmsNormImpl(int64_t width, double eps) : eps_(eps) {
   weight = register_parameter("weight", torch::ones({width}));
 }
@@ -24,11 +34,14 @@ Qwen2AttentionImpl::Qwen2AttentionImpl(const LlmConfig& c)
 }
 
 torch::Tensor Qwen2AttentionImpl::forward(const torch::Tensor& x, const DecoderInputs& in, torch::Tensor* cache_keys,
-                                          torch::Tensor* cache_values) {
-  const int64_t B = x.size(0), L = x.size(1);
+                                          torch::Tensor* cache_values, const torch::Tensor& rows) {
+  const int64_t B = x.size(0);
   // Head h is rows h·D .. h·D+D-1 of each projection (§5.4).
-  auto heads = [&](const torch::Tensor& t, int64_t n) { return t.view({B, L, n, head_dim_}).transpose(1, 2); };
-  torch::Tensor q = apply_rope(heads(q_proj(x), heads_), in.rope);
+  auto heads = [&](const torch::Tensor& t, int64_t n) { return t.view({B, t.size(1), n, head_dim_}).transpose(1, 2); };
+  const bool some = rows.defined();
+  const RopeTables q_rope = some ? RopeTables{rows_of(in.rope.cos, rows), rows_of(in.rope.sin, rows)} : in.rope;
+  const torch::Tensor mask = some && in.mask.defined() ? rows_of(in.mask, rows) : in.mask;
+  torch::Tensor q = apply_rope(heads(q_proj(some ? gather_positions(x, rows) : x), heads_), q_rope);
   torch::Tensor k = apply_rope(heads(k_proj(x), kv_heads_), in.rope);
   torch::Tensor v = heads(v_proj(x), kv_heads_);
   if (cache_keys) {
@@ -39,8 +52,8 @@ torch::Tensor Qwen2AttentionImpl::forward(const torch::Tensor& x, const DecoderI
     *cache_keys = k;
     *cache_values = v;
   }
-  torch::Tensor o = attention(q, k, v, in.mask);  // [B, heads, L, D]
-  return o_proj(o.transpose(1, 2).reshape({B, L, heads_ * head_dim_}));
+  torch::Tensor o = attention(q, k, v, mask);  // [B, heads, L or K, D]
+  return o_proj(o.transpose(1, 2).reshape({B, q.size(2), heads_ * head_dim_}));
 }
 
 Qwen2MlpImpl::Qwen2MlpImpl(const LlmConfig& c) {
@@ -62,8 +75,10 @@ Qwen2DecoderLayerImpl::Qwen2DecoderLayerImpl(const LlmConfig& c) {
 }
 
 torch::Tensor Qwen2DecoderLayerImpl::forward(const torch::Tensor& x, const DecoderInputs& in,
-                                             torch::Tensor* cache_keys, torch::Tensor* cache_values) {
-  torch::Tensor h = x + self_attn->forward(input_layernorm(x), in, cache_keys, cache_values);
+                                             torch::Tensor* cache_keys, torch::Tensor* cache_values,
+                                             const torch::Tensor& rows) {
+  const torch::Tensor residual = rows.defined() ? gather_positions(x, rows) : x;
+  torch::Tensor h = residual + self_attn->forward(input_layernorm(x), in, cache_keys, cache_values, rows);
   return h + mlp(post_attention_layernorm(h));
 }
 
@@ -75,7 +90,7 @@ Qwen2ModelImpl::Qwen2ModelImpl(const LlmConfig& c) : config_(c) {
 }
 
 torch::Tensor Qwen2ModelImpl::forward(const torch::Tensor& embeddings, const torch::Tensor& mask,
-                                      const torch::Tensor& positions, KvCache* cache) {
+                                      const torch::Tensor& positions, KvCache* cache, const torch::Tensor& rows) {
   require(embeddings.dim() == 3 && embeddings.size(2) == config_.hidden,
           "decoder input must be [batch, length, {}], got {}-D", config_.hidden, embeddings.dim());
   const int64_t B = embeddings.size(0), L = embeddings.size(1), past = cache ? cache->length() : 0;
@@ -97,16 +112,31 @@ torch::Tensor Qwen2ModelImpl::forward(const torch::Tensor& embeddings, const tor
     cache->keys.resize(layers->size());
     cache->values.resize(layers->size());
   }
+  const torch::Tensor kept = rows.defined() ? rows.to(device, torch::kLong) : torch::Tensor();
+  if (kept.defined())
+    require(kept.dim() == 2 && kept.size(0) == B && (kept.numel() == 0 || (kept.min().item<int64_t>() >= 0 &&
+                                                                          kept.max().item<int64_t>() < L)),
+            "decoder rows must be [batch {}, K] in [0, {})", B, L);
   torch::Tensor x = embeddings;
   for (size_t i = 0; i < layers->size(); ++i)
     x = layers[i]->as<Qwen2DecoderLayer>()->forward(x, in, cache ? &cache->keys[i] : nullptr,
-                                                    cache ? &cache->values[i] : nullptr);
+                                                    cache ? &cache->values[i] : nullptr,
+                                                    i + 1 == layers->size() ? kept : torch::Tensor());
   return norm(x);
 }
 
 Qwen2ForCausalLmImpl::Qwen2ForCausalLmImpl(const LlmConfig& c) {
   model = register_module("model", Qwen2Model(c));
   lm_head = register_module("lm_head", torch::nn::Linear(torch::nn::LinearOptions(c.hidden, c.vocab_size).bias(false)));
+}
+
+torch::Tensor gather_positions(const torch::Tensor& hidden, const torch::Tensor& positions) {
+  require(positions.dim() == 2 && positions.size(0) == hidden.size(0), "positions must be [batch {}, K]",
+          hidden.size(0));
+  torch::Tensor index = positions.to(hidden.device(), torch::kLong);
+  require(index.numel() == 0 || (index.min().item<int64_t>() >= 0 && index.max().item<int64_t>() < hidden.size(1)),
+          "positions must lie in [0, {})", hidden.size(1));
+  return hidden.gather(1, index.unsqueeze(-1).expand({-1, -1, hidden.size(2)}));
 }
 
 }  // namespace sgdrive::vlm

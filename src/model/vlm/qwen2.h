@@ -41,9 +41,11 @@ class Qwen2AttentionImpl : public torch::nn::Module {
  public:
   explicit Qwen2AttentionImpl(const LlmConfig& config);
   // x [B, L, hidden]; when `cache_keys` / `cache_values` are given, the new keys and values are
-  // appended to them and attention runs over all of them.
+  // appended to them and attention runs over all of them. rows: undefined = every row attends;
+  // else int64 [B, K]: only those rows attend (keys and values still come from every row), and the
+  // output is [B, K, hidden].
   torch::Tensor forward(const torch::Tensor& x, const DecoderInputs& inputs, torch::Tensor* cache_keys,
-                        torch::Tensor* cache_values);
+                        torch::Tensor* cache_values, const torch::Tensor& rows = {});
 
   torch::nn::Linear q_proj{nullptr}, k_proj{nullptr}, v_proj{nullptr}, o_proj{nullptr};
 
@@ -64,8 +66,9 @@ TORCH_MODULE(Qwen2Mlp);
 class Qwen2DecoderLayerImpl : public torch::nn::Module {
  public:
   explicit Qwen2DecoderLayerImpl(const LlmConfig& config);
+  // rows as in Qwen2Attention: the output holds those rows only.
   torch::Tensor forward(const torch::Tensor& x, const DecoderInputs& inputs, torch::Tensor* cache_keys,
-                        torch::Tensor* cache_values);
+                        torch::Tensor* cache_values, const torch::Tensor& rows = {});
 
   Qwen2Attention self_attn{nullptr};
   Qwen2Mlp mlp{nullptr};
@@ -81,8 +84,13 @@ class Qwen2ModelImpl : public torch::nn::Module {
   // mask: undefined → causal; else additive [B, 1|heads, L, past + L] float (0 / -inf).
   // positions: undefined → past .. past + L - 1; else int64 [B, L] or [L].
   // cache: undefined → none; else extended by these L tokens (past = cache->length()).
+  // rows: undefined → every row's state; else int64 [B, K] → the states of those rows only
+  // [B, K, hidden]. The last layer then runs its queries, attention output and MLP on those rows
+  // alone (HF's logits_to_keep, for the hidden states); every layer's keys and values, and the
+  // cache, still cover all L rows.
   torch::Tensor forward(const torch::Tensor& embeddings, const torch::Tensor& mask = {},
-                        const torch::Tensor& positions = {}, KvCache* cache = nullptr);
+                        const torch::Tensor& positions = {}, KvCache* cache = nullptr,
+                        const torch::Tensor& rows = {});
 
   torch::nn::Embedding embed_tokens{nullptr};
   torch::nn::ModuleList layers{nullptr};
@@ -102,5 +110,8 @@ class Qwen2ForCausalLmImpl : public torch::nn::Module {
   torch::nn::Linear lm_head{nullptr};
 };
 TORCH_MODULE(Qwen2ForCausalLm);
+
+// hidden [B, L, H] at positions [B, K] (int64) → [B, K, H].
+torch::Tensor gather_positions(const torch::Tensor& hidden, const torch::Tensor& positions);
 
 }  // namespace sgdrive::vlm

@@ -72,8 +72,12 @@ SelectedTokens select_agent_tokens(ImageObjectHeadImpl& head, const torch::Tenso
           proposals.centres.gather(1, index.expand({-1, -1, 2})).detach()};
 }
 
-SGDriveOutput SGDriveImpl::forward(const WorldBatch& batch, vlm::KvCache* cache, const torch::Tensor& encoded) {
+SGDriveOutput SGDriveImpl::forward(const WorldBatch& batch, vlm::KvCache* cache, const torch::Tensor& encoded,
+                                   SGDriveRows rows) {
   const int64_t b = batch.size();
+  const bool queries_only = rows == SGDriveRows::queries;
+  require(!queries_only || (!cache && batch.queries.world_tokens() > 0),
+          "SGDrive: the query rows alone are computed for a batch with query blocks and without a cache");
   require(!encoded.defined() || encoded.size(0) == batch.pixel_values.size(0),
           "SGDrive: {} precomputed tile embeddings for a batch of {} tiles", encoded.defined() ? encoded.size(0) : 0,
           batch.pixel_values.size(0));
@@ -101,8 +105,12 @@ SGDriveOutput SGDriveImpl::forward(const WorldBatch& batch, vlm::KvCache* cache,
   const torch::Tensor mask = attention_bias(batch.layouts, batch.key_valid, config_.mask, embeddings.scalar_type(),
                                             embeddings.device());
   SGDriveOutput out;
-  out.hidden = vlm->prefill(embeddings, mask, {}, cache);
-  if (with_queries) out.states = gather_query_states(out.hidden, positions, config_.queries);
+  if (queries_only) {
+    out.states = split_query_states(vlm->prefill(embeddings, mask, {}, nullptr, positions), config_.queries);
+  } else {
+    out.hidden = vlm->prefill(embeddings, mask, {}, cache);
+    if (with_queries) out.states = gather_query_states(out.hidden, positions, config_.queries);
+  }
   out.states.agent_references = selected.references;
   if (with_queries && config_.agent.future_selection)
     out.states.ego_displacement = ego_displacement(batch.ego, config_.agent.future_horizon_s);

@@ -18,9 +18,14 @@
 namespace sgdrive::world_model {
 
 struct SGDriveOutput {
-  torch::Tensor hidden;  // [B, L, d] after the final RMSNorm (§3)
+  torch::Tensor hidden;  // [B, L, d] after the final RMSNorm (§3); undefined under SGDriveRows::queries
   QueryStates states;    // the query slots per group (empty in a text-only batch)
 };
+
+// Which final hidden states SGDriveImpl::forward computes: every row's (training's text loss,
+// decoding after the prompt) or the query rows' alone (inference and the stage-2 cache, which read
+// nothing else): the last decoder layer then runs on the query rows only.
+enum class SGDriveRows { all, queries };
 
 // Query selection (AgentHeadConfig::query_selection): the `count` tokens of newest [B, T, d] that
 // the image object head calls most likely an agent (1 − p(no object)), as seeds for the agent
@@ -46,8 +51,10 @@ class SGDriveImpl : public torch::nn::Module {
   // query blocks), one prefill with the structured or causal mask ANDed with the padding.
   // `cache`: filled with the prefill's keys and values, for decoding after it. `images`: the
   // tiles' embeddings [B·tiles, T, d] when they were computed before (a frame seen already);
-  // undefined: encode_images(batch.pixel_values).
-  SGDriveOutput forward(const WorldBatch& batch, vlm::KvCache* cache = nullptr, const torch::Tensor& images = {});
+  // undefined: encode_images(batch.pixel_values). `rows`: SGDriveRows::queries needs query blocks
+  // and no cache.
+  SGDriveOutput forward(const WorldBatch& batch, vlm::KvCache* cache = nullptr, const torch::Tensor& images = {},
+                        SGDriveRows rows = SGDriveRows::all);
 
   const WorldModelConfig& config() const { return config_; }
 

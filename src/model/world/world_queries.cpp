@@ -132,19 +132,22 @@ torch::Tensor replace_query_embeddings(const torch::Tensor& embeddings, const to
   return embeddings * keep + torch::zeros_like(embeddings).scatter(1, index, queries.to(embeddings.dtype()));
 }
 
-QueryStates gather_query_states(const torch::Tensor& hidden, const torch::Tensor& positions,
-                                const QueryCounts& counts) {
-  const int64_t d = hidden.size(2);
-  const torch::Tensor all = hidden.gather(1, positions.to(hidden.device()).unsqueeze(2).expand({-1, -1, d}));
+QueryStates split_query_states(const torch::Tensor& query_rows, const QueryCounts& counts) {
   QueryStates states;
   int64_t at = 0;
   for (QueryGroup g : kAllQueryGroups) {
     const int64_t n = group_tokens(counts, g);
-    if (n > 0) states.groups[static_cast<int>(g)] = all.narrow(1, at, n);
+    if (n > 0 && at + n <= query_rows.size(1)) states.groups[static_cast<int>(g)] = query_rows.narrow(1, at, n);
     at += n;
   }
-  require(at == positions.size(1), "query states: {} query positions for {} query tokens", positions.size(1), at);
+  require(at == query_rows.size(1), "query states: {} query rows for {} query tokens", query_rows.size(1), at);
   return states;
+}
+
+QueryStates gather_query_states(const torch::Tensor& hidden, const torch::Tensor& positions,
+                                const QueryCounts& counts) {
+  const int64_t d = hidden.size(2);
+  return split_query_states(hidden.gather(1, positions.to(hidden.device()).unsqueeze(2).expand({-1, -1, d})), counts);
 }
 
 }  // namespace sgdrive::world_model

@@ -81,6 +81,8 @@ struct QueryStates {
   torch::Tensor ego_displacement;                  // [B, 2] with future_selection (ego_displacement, sgdrive.h)
   const torch::Tensor& operator[](QueryGroup g) const { return groups[static_cast<int>(g)]; }
 };
+// The query rows [B, Q, d], in query_positions' order → per group [B, tokens, d].
+QueryStates split_query_states(const torch::Tensor& query_rows, const QueryCounts& counts);
 // hidden [B, N, d], positions [B, Q] (query_positions) → per group [B, tokens, d].
 QueryStates gather_query_states(const torch::Tensor& hidden, const torch::Tensor& positions,
                                 const QueryCounts& counts);
