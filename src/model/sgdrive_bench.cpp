@@ -148,12 +148,8 @@ std::vector<Stage> run_frame(Models& m, const InferenceConfig& c, const FrameInp
   stages.push_back({"attention mask", timer.lap()});
   // As the agent runs it (SGDriveRows::queries): the last layer on the query rows alone.
   const torch::Tensor query_rows = m.vlm->prefill(embeddings, mask, {}, nullptr, in.positions);
-  stages.push_back({"LLM prefill", timer.lap(),
-                    vlm::prefill_flops(c.vlm.llm, {in.input_ids.size(1), in.positions.size(1),
-                                                      vlm::scored_pairs(mask, c.vlm.llm.heads),
-                                                      vlm::scored_pairs(mask.index_select(2, in.positions[0]),
-                                                                        c.vlm.llm.heads)}), false,
-                    2.0 * double(parameters(*m.vlm->language_model))});
+  const size_t prefill_stage = stages.size();
+  stages.push_back({"LLM prefill", timer.lap(), 0, false, 2.0 * double(parameters(*m.vlm->language_model))});
   const planner::PlannerInputs inputs{world_model::split_query_states(query_rows, counts), in.status, in.history};
   stages.push_back({"query extraction", timer.lap()});
   const planner::PlannerContext context = m.planner->context(inputs);
@@ -168,6 +164,10 @@ std::vector<Stage> run_frame(Models& m, const InferenceConfig& c, const FrameInp
     m.planner->forward(chain.states[i], torch::full({1}, chain.timesteps[i], torch::kLong), context);
     stages.push_back({fmt::format("  DiT step t={}", chain.timesteps[i]), timer.lap(), 0, true});
   }
+  // Counted after the frame: scanning the mask for the scored pairs is not part of it.
+  stages[prefill_stage].flops = vlm::prefill_flops(
+      c.vlm.llm, {in.input_ids.size(1), in.positions.size(1), vlm::scored_pairs(mask, c.vlm.llm.heads),
+                  vlm::scored_pairs(mask.index_select(2, in.positions[0]), c.vlm.llm.heads)});
   return stages;
 }
 
