@@ -24,6 +24,7 @@ void add_train(CLI::App& app);
 void add_bench(CLI::App& app);
 void add_chat(CLI::App& app);
 void add_plan(CLI::App& app);
+void add_launch(CLI::App& app);
 
 // Shared by generate and demo: prints what was generated.
 struct GenerateRequest {

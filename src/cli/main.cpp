@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   sgdrive::cli::add_generate(app);
   sgdrive::cli::add_import_navsim(app);
   sgdrive::cli::add_info(app);
+  sgdrive::cli::add_launch(app);
   sgdrive::cli::add_plan(app);
   sgdrive::cli::add_tokenize(app);
   sgdrive::cli::add_train(app);

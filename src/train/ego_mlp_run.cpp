@@ -74,8 +74,8 @@ EgoMlpTrainReport train_ego_mlp(const EgoMlpTrainOptions& options) {
 
   torch::manual_seed(config.train.seed);  // initial weights; a resumed run overwrites them
   EgoMlp model(config.model);
-  const BatchLoss loss = [&](const std::vector<int64_t>& samples) {
-    const torch::Tensor index = torch::tensor(samples, torch::kLong);
+  const BatchLoss loss = [&](const MicroBatch& batch) {
+    const torch::Tensor index = torch::tensor(batch.local(), torch::kLong);
     return LossTerms{ego_mlp_loss(model->forward(data.features.index_select(0, index)),
                                   data.targets.index_select(0, index)),
                      {}};

@@ -110,9 +110,10 @@ PlannerTrainReport train_planner(const PlannerTrainOptions& options) {
 
   torch::manual_seed(config.train.seed);  // initial weights; a resumed run overwrites them
   SGDrivePlanner model(config.planner);
-  const BatchLoss loss = [&](const std::vector<int64_t>& samples) {
-    const CachedBatch batch = cache.batch(samples);
-    const planner::PlannerLoss l = model->loss(batch.inputs, batch.future);
+  const BatchLoss loss = [&](const MicroBatch& micro) {
+    const CachedBatch batch = cache.batch(micro.local());
+    const planner::PlannerLoss l =
+        model->loss(batch.inputs, batch.future, {micro.rows.begin, int64_t(micro.samples.size())});
     LossTerms terms{l.total, {{"epsilon", l.epsilon}}};
     if (l.prior.defined()) terms.terms["prior_l1"] = l.prior;
     return terms;

@@ -182,7 +182,9 @@ RftReport train_rft(const RftOptions& options) {
 
   const DiffGrpoConfig& grpo = config.grpo;
   std::optional<double> first_reward;
-  const BatchLoss loss = [&](const std::vector<int64_t>& samples) {
+  require_one_rank("train rft (stage 3)");
+  const BatchLoss loss = [&](const MicroBatch& micro) {
+    const std::vector<int64_t> samples = micro.local();
     const CachedBatch batch = cache.batch(samples);
     at::Generator generator = at::detail::getDefaultCPUGenerator();  // a checkpoint restores it
     // G rollouts per scene from the current policy, scored by the PDM score (§9.4).

@@ -16,6 +16,7 @@
 #include "model/planner/sgdrive_planner.h"
 #include "model/torch_threads.h"
 #include "train/checkpoint.h"
+#include "train/process_group.h"
 #include "train/query_cache.h"
 #include "train/sgdrive_inference.h"
 #include "train/stage_runs.h"
@@ -172,20 +173,26 @@ CacheReport cache_query_states(const std::string& world_run, const std::string& 
 }
 
 SGDrivePlannerReport train_sgdrive_planner(const SGDrivePlannerOptions& options) {
-  link_world_run(options.out, options.world_run);
-  const std::string config_path =
-      stage_config_path(options.config_path, options.out, options.world_run, "stage2", /*optional=*/false);
+  // In a distributed job rank 0 links the world run and builds the caches; the others wait and read them.
+  ProcessGroup& group = ProcessGroup::world();
   SGDrivePlannerReport report;
   const std::string train_cache = (fs::path(options.out) / ("cache-" + options.split)).string();
-  report.train_cache = cache_query_states(options.world_run, options.data, options.split, train_cache, options.threads,
-                                          options.fp16);
   std::string eval_cache;
   const std::vector<std::string> splits = Dataset(options.data).splits();
-  if (!options.eval_split.empty() && std::find(splits.begin(), splits.end(), options.eval_split) != splits.end()) {
+  if (!options.eval_split.empty() && std::find(splits.begin(), splits.end(), options.eval_split) != splits.end())
     eval_cache = (fs::path(options.out) / ("cache-" + options.eval_split)).string();
-    report.eval_cache = cache_query_states(options.world_run, options.data, options.eval_split, eval_cache,
-                                           options.threads, options.fp16);
+  if (group.main()) {
+    link_world_run(options.out, options.world_run);
+    stage_config_path(options.config_path, options.out, options.world_run, "stage2", /*optional=*/false);
+    report.train_cache = cache_query_states(options.world_run, options.data, options.split, train_cache,
+                                            options.threads, options.fp16);
+    if (!eval_cache.empty())
+      report.eval_cache = cache_query_states(options.world_run, options.data, options.eval_split, eval_cache,
+                                             options.threads, options.fp16);
   }
+  group.barrier(std::chrono::hours(24));  // caching a large split takes long; a failed rank 0 still ends the wait
+  const std::string config_path =
+      stage_config_path(options.config_path, options.out, options.world_run, "stage2", /*optional=*/false);
   PlannerTrainOptions train;
   train.cache = train_cache;
   train.eval_cache = eval_cache;

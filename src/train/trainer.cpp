@@ -89,6 +89,7 @@ TrainSummary train_model(const TrainConfig& config, torch::nn::Module& model, in
   // process would make AdamW decay (and keep moments for) a parameter this stage never trains,
   // e.g. stage 1a's read-out head after the vision pretraining, and a resume would then not be exact.
   for (torch::Tensor& p : model.parameters()) p.mutable_grad() = torch::Tensor();
+  ProcessGroup& group = ProcessGroup::world();
   const std::vector<torch::Tensor> params = apply_freezing(model, config.frozen);
   torch::optim::AdamW optimizer = make_optimizer(config, params);
   TrainSummary summary;
@@ -105,10 +106,13 @@ TrainSummary train_model(const TrainConfig& config, torch::nn::Module& model, in
     if (average) average->load((fs::path(latest_checkpoint(run.dir)) / kAverageFile).string());
   } else {
     require(!has_checkpoint(run.dir), "{}: already holds a training run; pass --resume or choose another folder", run.dir);
-    fs::create_directories(run.dir);
+    group.barrier();  // every rank has looked before rank 0 writes
+    if (group.main()) fs::create_directories(run.dir);
   }
-  prepare_log(run, state.step);
+  group.require_same_weights(model, run.label);
+  if (group.main()) prepare_log(run, state.step);
   summary.start_step = state.step;
+  rank_rows(group, config.batch_size, run.label + ": batch_size");  // checked before the first step
 
   DataOrder order(num_samples, config.seed);
   model.train();
@@ -118,18 +122,30 @@ TrainSummary train_model(const TrainConfig& config, torch::nn::Module& model, in
   while (state.step < end_step) {
     const auto step_start = std::chrono::steady_clock::now();
     const double lr = learning_rate(config, state.step, summary.total_steps);
-    for (auto& group : optimizer.param_groups()) group.options().set_lr(lr);
+    for (auto& param_group : optimizer.param_groups()) param_group.options().set_lr(lr);
     optimizer.zero_grad();
     double total = 0;
     std::map<std::string, double> terms;
     for (int micro = 0; micro < config.grad_accumulation; ++micro) {
-      const LossTerms l = loss(order.take(state.samples_seen, config.batch_size));
+      MicroBatch batch{order.take(state.samples_seen, config.batch_size), {}};
+      batch.rows = rank_rows(group, config.batch_size, run.label);
+      const LossTerms l = loss(batch);
       state.samples_seen += config.batch_size;
       (l.total / config.grad_accumulation).backward();
       const double value = l.total.item<double>();
-      require(std::isfinite(value), "{}: the loss is not finite at step {}", run.label, state.step + 1);
+      require(std::isfinite(value), "{}: the loss is not finite at step {}{}", run.label, state.step + 1,
+              group.size() > 1 ? fmt::format(" on rank {}", group.rank()) : "");
       total += value / config.grad_accumulation;
       for (const auto& [name, t] : l.terms) terms[name] += t.item<double>() / config.grad_accumulation;
+    }
+    const ProcessGroup::Traffic traffic = group.average_gradients(params);
+    if (group.size() > 1) {  // the log shows the whole micro-batch's loss: the mean of the ranks'
+      std::vector<double> values = {total};
+      for (const auto& [name, v] : terms) values.push_back(v);
+      values = group.mean(values);
+      total = values[0];
+      size_t i = 1;
+      for (auto& [name, v] : terms) v = values[i++];
     }
     const double grad_norm = clip_gradients(params, config.grad_clip_norm);
     optimizer.step();
@@ -138,27 +154,35 @@ TrainSummary train_model(const TrainConfig& config, torch::nn::Module& model, in
     summary.final_loss = total;
     summary.final_terms = terms;
 
-    if (state.step % config.log_interval == 0 || state.step == end_step) {
+    if (group.main() && (state.step % config.log_interval == 0 || state.step == end_step)) {
       nlohmann::json row = {{"step", state.step}, {"lr", lr}, {"loss", total}};
       for (const auto& [name, v] : terms) row[name] = v;
       row["grad_norm"] = grad_norm;
+      if (group.size() > 1) {  // what the gradients' all-reduce cost this step
+        row["allreduce_seconds"] = traffic.seconds;
+        row["allreduce_bytes"] = traffic.bytes;
+      }
       row["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - step_start).count();
       append_log(run, row);
     }
-    if (evaluate && config.eval_interval > 0 && state.step % config.eval_interval == 0) {
+    if (group.main() && evaluate && config.eval_interval > 0 && state.step % config.eval_interval == 0) {
       model.eval();
       append_log(run, {{"step", state.step}, {"eval", evaluate()}});
       model.train();
     }
-    if (state.step == end_step || (config.checkpoint_interval > 0 && state.step % config.checkpoint_interval == 0))
-      summary.checkpoint =
-          save_checkpoint(run.dir, model, optimizer, state, run.config_json, average ? &average->tensors() : nullptr);
+    if (state.step == end_step || (config.checkpoint_interval > 0 && state.step % config.checkpoint_interval == 0)) {
+      if (group.main())
+        summary.checkpoint =
+            save_checkpoint(run.dir, model, optimizer, state, run.config_json, average ? &average->tensors() : nullptr);
+      group.barrier();  // no rank reads the run before its checkpoint is whole
+    }
     progress.advance();
   }
   progress.finish();
+  group.require_same_weights(model, run.label + ", after training");  // the ranks took the same steps
   summary.steps = state.step;
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (summary.checkpoint.empty()) summary.checkpoint = latest_checkpoint(run.dir);  // resumed a finished run
+  if (summary.checkpoint.empty()) summary.checkpoint = latest_checkpoint(run.dir);  // resumed a finished run, or not rank 0
   if (average) average->copy_to(model);  // the caller evaluates what inference will run
   return summary;
 }

@@ -3,7 +3,11 @@
 // evaluation and atomic checkpoints that `resume` continues bit for bit.
 //
 //   TrainSummary s = train_model(config, *model, num_samples,
-//       [&](const std::vector<int64_t>& batch) { return LossTerms{loss_of(batch), {}}; }, run);
+//       [&](const MicroBatch& batch) { return LossTerms{loss_of(batch.local()), {}}; }, run);
+//
+// In a distributed job (train/process_group.h) every rank runs it: each computes its rows of every
+// micro-batch, the gradients are averaged over the ranks, and rank 0 alone writes the log and the
+// checkpoints.
 #pragma once
 
 #include <torch/torch.h>
@@ -13,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "train/process_group.h"
 #include "train/train_config.h"
 
 namespace sgdrive {
@@ -22,8 +27,18 @@ struct LossTerms {
   std::map<std::string, torch::Tensor> terms;   // logged separately (scalars)
 };
 
-// The loss of one micro-batch: sample indices in [0, num_samples).
-using BatchLoss = std::function<LossTerms(const std::vector<int64_t>& samples)>;
+// One micro-batch as this rank sees it (train/process_group.h): the whole micro-batch's sample
+// indices in [0, num_samples), and the rows [rows.begin, rows.end) of it this rank computes (all
+// of them in a one-process run). The loss is the mean over this rank's rows; the ranks' gradients
+// are averaged, so a W-rank step is the one-process step of the same micro-batch whenever the loss
+// is a mean over rows. A loss that draws random numbers draws them for every row and keeps its
+// own, so the draws, and the generator's state, are those of a one-process run.
+struct MicroBatch {
+  std::vector<int64_t> samples;
+  RowRange rows;
+  std::vector<int64_t> local() const { return {samples.begin() + rows.begin, samples.begin() + rows.end}; }
+};
+using BatchLoss = std::function<LossTerms(const MicroBatch& batch)>;
 // Evaluation figures, logged as {"step": n, "eval": {...}}.
 using Evaluation = std::function<std::map<std::string, double>()>;
 

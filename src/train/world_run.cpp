@@ -59,9 +59,10 @@ StageReport train_stage(const std::string& name, const TrainConfig& train, SGDri
   const bool resume = has_checkpoint(dir.string());
   // The generator torch's checkpoint state holds, so a resumed run draws the same BCE subsets.
   torch::Generator generator = at::detail::getDefaultCPUGenerator();
-  const BatchLoss loss = [&](const std::vector<int64_t>& indices) {
+  require_one_rank("train world (stage 1)");
+  const BatchLoss loss = [&](const MicroBatch& micro) {
     std::vector<const world_model::WorldExample*> batch;
-    for (int64_t i : indices) batch.push_back(&examples[size_t(i)]);
+    for (int64_t i : micro.local()) batch.push_back(&examples[size_t(i)]);
     const world_model::WorldBatch b = world_model::make_world_batch(batch, format, world);
     const world_model::Stage1Loss l = world_model::stage1_loss(*model, b, model->forward(b), generator, world);
     LossTerms terms{l.total, {}};
@@ -138,7 +139,9 @@ StageReport pretrain_vision(const VisionPretrainingConfig& config, SGDrive& mode
                             std::map<std::string, double>& evaluation) {
   const fs::path dir = fs::path(options.out) / "vision";
   VisionPretrainer pretrainer(model);
-  const BatchLoss loss = [&](const std::vector<int64_t>& indices) {
+  require_one_rank("train world (vision pretraining)");
+  const BatchLoss loss = [&](const MicroBatch& micro) {
+    const std::vector<int64_t> indices = micro.local();
     std::vector<torch::Tensor> labels, centres;
     for (int64_t i : indices) {
       const ImageObjects& cells = examples[size_t(i)].objects;

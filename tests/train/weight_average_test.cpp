@@ -24,8 +24,8 @@ struct LineFit {
     model = torch::nn::Linear(1, 1);
   }
   BatchLoss loss() {
-    return [this](const std::vector<int64_t>& samples) {
-      const torch::Tensor index = torch::tensor(samples, torch::kLong);
+    return [this](const MicroBatch& batch) {
+      const torch::Tensor index = torch::tensor(batch.local(), torch::kLong);
       return LossTerms{(model(x.index_select(0, index)) - y.index_select(0, index)).pow(2).mean(), {}};
     };
   }

@@ -108,12 +108,15 @@ torch::Tensor SGDrivePlannerImpl::learned_prior(const PlannerContext& ctx) {
   return prior_projection(torch::cat({ctx.condition_mean, ctx.history_feature}, -1)).view({ctx.batch(), config.poses, 3});
 }
 
-PlannerLoss SGDrivePlannerImpl::loss(const PlannerInputs& in, const torch::Tensor& future) {
+PlannerLoss SGDrivePlannerImpl::loss(const PlannerInputs& in, const torch::Tensor& future, const BatchRows& rows) {
   const PlannerContext ctx = context(in);
-  require(future.dim() == 3 && future.size(0) == ctx.batch() && future.size(1) == config.poses && future.size(2) == 3,
-          "planner loss: the future must be [{}, {}, 3]", ctx.batch(), config.poses);
-  const torch::Tensor t = torch::randint(0, config.diffusion_steps, {ctx.batch()}, torch::kLong);
-  const torch::Tensor noise = torch::randn_like(future);
+  const int64_t b = ctx.batch(), of = rows.of > 0 ? rows.of : b;
+  require(future.dim() == 3 && future.size(0) == b && future.size(1) == config.poses && future.size(2) == 3,
+          "planner loss: the future must be [{}, {}, 3]", b, config.poses);
+  require(rows.begin >= 0 && rows.begin + b <= of, "planner loss: rows {}..{} do not lie in a batch of {}", rows.begin,
+          rows.begin + b - 1, of);
+  const torch::Tensor t = torch::randint(0, config.diffusion_steps, {of}, torch::kLong).narrow(0, rows.begin, b);
+  const torch::Tensor noise = torch::randn({of, config.poses, 3}, future.options()).narrow(0, rows.begin, b);
   const torch::Tensor eps_hat = forward(q_sample(schedule, future, t, noise), t, ctx);
   PlannerLoss out;
   out.total = out.epsilon = (eps_hat - noise).pow(2).mean();

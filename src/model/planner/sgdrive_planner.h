@@ -36,6 +36,13 @@ struct PlannerContext {
   int64_t batch() const { return ego_feature.size(0); }
 };
 
+// Where a batch lies in a larger one, for the loss's random draws: t and ε are drawn for all `of`
+// rows and rows begin .. begin + B - 1 kept, so a rank's share of a distributed micro-batch
+// (train/trainer.h) gets the draws the whole batch would. of = 0: the batch is the whole one.
+struct BatchRows {
+  int64_t begin = 0, of = 0;
+};
+
 struct PlannerLoss {
   torch::Tensor total;    // epsilon + prior_loss_weight · prior
   torch::Tensor epsilon;  // §7 stage 2: mean over (B, 8, 3) of (ε − ε̂)²
@@ -54,7 +61,7 @@ class SGDrivePlannerImpl : public torch::nn::Module {
 
   // §7 stage 2 with t ~ U{0, …, T−1} and ε ~ N(0, I) from torch's default generator (which a
   // checkpoint restores); future_normalized [B, poses, 3] is A0 (§2.6).
-  PlannerLoss loss(const PlannerInputs& inputs, const torch::Tensor& future_normalized);
+  PlannerLoss loss(const PlannerInputs& inputs, const torch::Tensor& future_normalized, const BatchRows& rows = {});
 
   // The DDIM chain from A_T ~ N(0, I) over ddim_timesteps (gaussian), or from the learned prior
   // noised to t_trunc over truncated_timesteps (learned_prior); no gradient.

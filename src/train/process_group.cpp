@@ -1,0 +1,189 @@
+#include "train/process_group.h"
+
+#include <fmt/ranges.h>
+#include <spdlog/spdlog.h>
+#include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
+#include <torch/csrc/distributed/c10d/TCPStore.hpp>
+
+#include <cstring>
+#include <map>
+
+#include "common/error.h"
+
+namespace sgdrive {
+namespace {
+
+std::chrono::milliseconds timeout_from_env() {
+  const std::optional<std::string> text = process_env("SGDRIVE_DIST_TIMEOUT");
+  if (!text) return std::chrono::seconds(1800);
+  double seconds = 0;
+  size_t used = 0;
+  try {
+    seconds = std::stod(*text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  require(used == text->size() && seconds > 0, "SGDRIVE_DIST_TIMEOUT='{}': expected seconds > 0", *text);
+  return std::chrono::milliseconds(static_cast<int64_t>(seconds * 1000));
+}
+
+// FNV-1a over the bytes of every parameter and buffer, in name order.
+int64_t weights_checksum(torch::nn::Module& model) {
+  uint64_t hash = 1469598103934665603ull;
+  auto add = [&](const torch::Tensor& t) {
+    const torch::Tensor bytes = t.detach().to(torch::kCPU).contiguous();
+    const auto* p = static_cast<const unsigned char*>(bytes.data_ptr());
+    for (size_t i = 0, n = size_t(bytes.numel()) * bytes.element_size(); i < n; ++i) hash = (hash ^ p[i]) * 1099511628211ull;
+  };
+  for (const auto& p : model.named_parameters()) add(p.value());
+  for (const auto& b : model.named_buffers()) add(b.value());
+  return static_cast<int64_t>(hash);
+}
+
+}  // namespace
+
+struct ProcessGroup::Backend {
+  c10::intrusive_ptr<c10d::Store> store;
+  c10::intrusive_ptr<c10d::ProcessGroupGloo> group;
+  std::chrono::milliseconds timeout;
+};
+
+ProcessGroup& ProcessGroup::world() {
+  static ProcessGroup group(rank_environment(), timeout_from_env());
+  return group;
+}
+
+ProcessGroup::ProcessGroup(const RankEnvironment& env, std::chrono::milliseconds timeout) : env_(env) {
+  if (!env.distributed()) return;
+  backend_ = std::make_shared<Backend>();
+  backend_->timeout = timeout;
+  try {
+    c10d::TCPStoreOptions store;
+    store.port = static_cast<uint16_t>(env.master_port);
+    store.isServer = env.rank == 0;
+    store.numWorkers = static_cast<size_t>(env.world_size);
+    store.waitWorkers = true;
+    store.timeout = timeout;
+    backend_->store = c10::make_intrusive<c10d::TCPStore>(env.master_addr, store);
+    auto options = c10d::ProcessGroupGloo::Options::create(timeout);
+    // GLOO_SOCKET_IFNAME as torch reads it; a one-node job talks over loopback.
+    const std::optional<std::string> interface = process_env("GLOO_SOCKET_IFNAME");
+    if (interface) options->devices.push_back(c10d::ProcessGroupGloo::createDeviceForInterface(*interface));
+    else if (env.local_world_size == env.world_size)
+      options->devices.push_back(c10d::ProcessGroupGloo::createDeviceForHostname("127.0.0.1"));
+    else options->devices.push_back(c10d::ProcessGroupGloo::createDefaultDevice());
+    options->threads = 2;
+    backend_->group = c10::make_intrusive<c10d::ProcessGroupGloo>(backend_->store, env.rank, env.world_size, options);
+  } catch (const std::exception& e) {
+    fail("rank {} of {}: cannot join the job at {}:{} (MASTER_ADDR, MASTER_PORT): {}", env.rank, env.world_size,
+         env.master_addr, env.master_port, e.what());
+  }
+  spdlog::info("rank {} of {} joined the job at {}:{} (Gloo)", env.rank, env.world_size, env.master_addr,
+               env.master_port);
+}
+
+namespace {
+
+// Runs a collective and waits for it; any failure (a peer gone, the timeout) becomes an Error.
+template <typename Start>
+void run_collective(const ProcessGroup& g, const char* what, Start start) {
+  try {
+    start()->wait();
+  } catch (const std::exception& e) {
+    fail("rank {} of {}: {} failed (another rank failed, or the collective timed out; SGDRIVE_DIST_TIMEOUT): {}",
+         g.rank(), g.size(), what, e.what());
+  }
+}
+
+}  // namespace
+
+ProcessGroup::Traffic ProcessGroup::average_gradients(const std::vector<torch::Tensor>& params) {
+  Traffic traffic;
+  if (!backend_) return traffic;
+  const auto start = std::chrono::steady_clock::now();
+  torch::NoGradGuard no_grad;
+  std::vector<torch::Tensor> has = {torch::zeros({int64_t(params.size())})};
+  auto flags = has[0].accessor<float, 1>();
+  for (size_t i = 0; i < params.size(); ++i) flags[int64_t(i)] = params[i].grad().defined() ? 1.0f : 0.0f;
+  run_collective(*this, "all-reduce of which parameters have gradients", [&] { return backend_->group->allreduce(has); });
+  std::vector<torch::Tensor> grads;
+  for (size_t i = 0; i < params.size(); ++i) {
+    if (flags[int64_t(i)] == 0) continue;
+    torch::Tensor p = params[i];
+    if (!p.grad().defined()) p.mutable_grad() = torch::zeros_like(p);
+    grads.push_back(p.grad());
+  }
+  const int64_t cap_bytes = int64_t(25) << 20;
+  for (size_t begin = 0; begin < grads.size();) {
+    size_t end = begin;
+    int64_t bytes = 0;
+    while (end < grads.size() && grads[end].scalar_type() == grads[begin].scalar_type() &&
+           grads[end].device() == grads[begin].device() &&
+           (end == begin || bytes + grads[end].numel() * grads[end].element_size() <= cap_bytes))
+      bytes += grads[end].numel() * grads[end++].element_size();
+    std::vector<torch::Tensor> flat_parts;
+    for (size_t i = begin; i < end; ++i) flat_parts.push_back(grads[i].reshape(-1));
+    std::vector<torch::Tensor> bucket = {torch::cat(flat_parts)};
+    run_collective(*this, "all-reduce of the gradients", [&] { return backend_->group->allreduce(bucket); });
+    bucket[0].div_(size());
+    traffic.bytes += bytes;
+    int64_t at = 0;
+    for (size_t i = begin; i < end; ++i) {
+      grads[i].copy_(bucket[0].narrow(0, at, grads[i].numel()).view_as(grads[i]));
+      at += grads[i].numel();
+    }
+    begin = end;
+  }
+  traffic.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return traffic;
+}
+
+std::vector<double> ProcessGroup::mean(const std::vector<double>& values) {
+  if (!backend_ || values.empty()) return values;
+  std::vector<torch::Tensor> t = {torch::tensor(values, torch::kDouble)};
+  run_collective(*this, "all-reduce of the logged values", [&] { return backend_->group->allreduce(t); });
+  t[0].div_(size());
+  return std::vector<double>(t[0].data_ptr<double>(), t[0].data_ptr<double>() + values.size());
+}
+
+std::vector<int64_t> ProcessGroup::all_gather(int64_t value) {
+  if (!backend_) return {value};
+  std::vector<torch::Tensor> input = {torch::tensor({value}, torch::kLong)};
+  std::vector<std::vector<torch::Tensor>> output(1);
+  for (int r = 0; r < size(); ++r) output[0].push_back(torch::zeros({1}, torch::kLong));
+  run_collective(*this, "all-gather", [&] { return backend_->group->allgather(output, input); });
+  std::vector<int64_t> values;
+  for (const torch::Tensor& t : output[0]) values.push_back(t.item<int64_t>());
+  return values;
+}
+
+void ProcessGroup::barrier(std::chrono::milliseconds timeout) {
+  if (!backend_) return;
+  c10d::BarrierOptions options;
+  options.timeout = timeout.count() > 0 ? timeout : backend_->timeout;
+  run_collective(*this, "barrier", [&] { return backend_->group->barrier(options); });
+}
+
+void ProcessGroup::require_same_weights(torch::nn::Module& model, const std::string& what) {
+  if (!backend_) return;
+  const std::vector<int64_t> sums = all_gather(weights_checksum(model));
+  std::vector<int> differ;
+  for (int r = 1; r < size(); ++r)
+    if (sums[size_t(r)] != sums[0]) differ.push_back(r);
+  require(differ.empty(), "{}: rank(s) {} start from other weights than rank 0 (checksums of every parameter and buffer "
+          "differ): every rank must build or load the same model", what, fmt::join(differ, ", "));
+}
+
+void require_one_rank(const std::string& what) {
+  const ProcessGroup& group = ProcessGroup::world();
+  require(group.size() == 1, "{}: runs on one rank only, for now (this job has {}): its random draws are not yet "
+          "shared out over ranks; run it without torchrun / sgdrive launch", what, group.size());
+}
+
+RowRange rank_rows(const ProcessGroup& group, int64_t batch, const std::string& what) {
+  require(batch % group.size() == 0, "{}: a batch of {} does not split evenly over {} ranks", what, batch, group.size());
+  const int64_t share = batch / group.size();
+  return {group.rank() * share, (group.rank() + 1) * share};
+}
+
+}  // namespace sgdrive

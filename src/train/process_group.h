@@ -1,0 +1,68 @@
+// The ranks of a distributed job on PyTorch's c10d: rendezvous through a TCPStore at MASTER_ADDR:
+// MASTER_PORT (common/rank_environment.h), collectives on a Gloo process group, and the few of them
+// training needs. A process outside a job is a group of one, whose collectives do nothing.
+//
+// Every collective has a timeout (SGDRIVE_DIST_TIMEOUT seconds, default 1800 as torch's): a rank
+// that dies or hangs makes the others fail with an Error naming the collective, not wait forever.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <chrono>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "common/rank_environment.h"
+
+namespace sgdrive {
+
+class ProcessGroup {
+ public:
+  // The job this process belongs to, joined on first use from the environment.
+  static ProcessGroup& world();
+
+  ProcessGroup(const RankEnvironment& env, std::chrono::milliseconds timeout);
+
+  int rank() const { return env_.rank; }
+  int size() const { return env_.world_size; }
+  bool main() const { return env_.rank == 0; }  // the rank that writes logs, checkpoints and reports
+  const RankEnvironment& environment() const { return env_; }
+
+  // Each parameter's gradient replaced by its mean over the ranks (DDP's all-reduce, in buckets of
+  // at most 25 MB, DDP's bucket_cap_mb). A parameter without a gradient on every rank keeps none;
+  // one with a gradient on some ranks only counts zeros for the others.
+  // Returns the time spent in the collectives and the gradient bytes all-reduced.
+  struct Traffic {
+    double seconds = 0;
+    int64_t bytes = 0;
+  };
+  Traffic average_gradients(const std::vector<torch::Tensor>& params);
+  // The mean over ranks of each value (the logged losses).
+  std::vector<double> mean(const std::vector<double>& values);
+  // Every rank's value, in rank order.
+  std::vector<int64_t> all_gather(int64_t value);
+  // Waits for every rank; `timeout` overrides the group's (e.g. while rank 0 alone builds a cache).
+  void barrier(std::chrono::milliseconds timeout = std::chrono::milliseconds(0));
+  // Error unless every rank holds the same bytes in `model`'s parameters and buffers as rank 0.
+  void require_same_weights(torch::nn::Module& model, const std::string& what);
+
+ private:
+  struct Backend;
+  RankEnvironment env_;
+  std::shared_ptr<Backend> backend_;  // null for a group of one
+};
+
+// Error in a distributed job: for the stages whose stochastic losses do not yet draw for the whole
+// micro-batch (stage 1 and its vision pretraining, stage 3), which run on one rank.
+void require_one_rank(const std::string& what);
+
+// The rows [begin, end) of a batch of `batch` rows this rank computes: contiguous, equal shares.
+// A batch that does not divide evenly among the ranks is an Error naming `what`.
+struct RowRange {
+  int64_t begin = 0, end = 0;
+  int64_t size() const { return end - begin; }
+};
+RowRange rank_rows(const ProcessGroup& group, int64_t batch, const std::string& what);
+
+}  // namespace sgdrive

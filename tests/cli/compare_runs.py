@@ -1,0 +1,61 @@
+"""Compares two sgdrive training runs (the distributed CLI test's helper; Debian's python3-numpy).
+
+  compare_runs.py RUN_A RUN_B TOLERANCE
+
+Every logged loss of A's log.jsonl equals B's at the same step to TOLERANCE (relative to
+max(1, |value|)), and every tensor of the latest checkpoints' model.safetensors too. Prints the
+largest differences; exits 1 on a mismatch.
+"""
+import json
+import struct
+import sys
+from pathlib import Path
+
+import numpy as np
+
+DTYPES = {"F32": np.float32, "F64": np.float64, "I64": np.int64, "BF16": np.uint16, "F16": np.float16}
+
+
+def read_safetensors(path):
+    data = Path(path).read_bytes()
+    (n,) = struct.unpack("<Q", data[:8])
+    header = json.loads(data[8:8 + n])
+    out = {}
+    for name, info in header.items():
+        if name == "__metadata__":
+            continue
+        begin, end = info["data_offsets"]
+        out[name] = np.frombuffer(data[8 + n + begin:8 + n + end], dtype=DTYPES[info["dtype"]]).astype(np.float64)
+    return out
+
+
+def losses(run):
+    rows = [json.loads(line) for line in (Path(run) / "log.jsonl").read_text().splitlines() if line.strip()]
+    return {row["step"]: row for row in rows if "loss" in row}
+
+
+def latest_model(run):
+    return read_safetensors(Path(run) / (Path(run) / "latest").read_text().strip() / "model.safetensors")
+
+
+def main(a, b, tolerance):
+    tolerance = float(tolerance)
+    worst = 0.0
+    la, lb = losses(a), losses(b)
+    if sorted(la) != sorted(lb):
+        sys.exit(f"logged steps differ: {sorted(la)} vs {sorted(lb)}")
+    for step in la:
+        for key in ("loss", "epsilon", "prior_l1"):
+            if key in la[step]:
+                worst = max(worst, abs(la[step][key] - lb[step][key]) / max(1.0, abs(la[step][key])))
+    ma, mb = latest_model(a), latest_model(b)
+    if sorted(ma) != sorted(mb):
+        sys.exit("the checkpoints hold different tensors")
+    weights = max(float(np.max(np.abs(ma[k] - mb[k]))) if ma[k].size else 0.0 for k in ma)
+    print(f"largest loss difference {worst:.3g}, largest weight difference {weights:.3g} (tolerance {tolerance:g})")
+    if worst > tolerance or weights > tolerance:
+        sys.exit(1)
+
+
+if __name__ == "__main__":
+    main(*sys.argv[1:])

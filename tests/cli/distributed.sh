@@ -1,0 +1,81 @@
+#!/usr/bin/env bash
+# Distributed training on c10d (TCPStore rendezvous, Gloo over loopback), two ranks started by
+# `sgdrive launch`:
+# - ego-mlp and the stage-2 planner on 2 ranks equal the 1-rank run of the same global batch: every
+#   logged loss and every weight of the last checkpoint to 1e-4 (float32 sums taken in another
+#   order — each rank's mean over half the batch, then the mean of the two — through a few AdamW
+#   steps); both ranks agree on their weights at the start and at the end (the trainer checks);
+# - only rank 0 writes: one log row per step;
+# - a planner run stopped after 2 steps on 2 ranks resumes on 1 rank to the 1-rank run's result;
+# - a rank killed mid-run fails the job within the collective timeout, naming the rank;
+# - a batch that does not split over the ranks, and a stage that runs on one rank only, are clear errors.
+set -eu
+sgdrive=$1
+here=$(dirname "$0")
+tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
+source "$here/mini_world.bash"
+source "$here/expect_error.bash"
+make_mini_world "$sgdrive" 5 "$tmp/mini.sqlite"
+port=$((20000 + RANDOM % 20000))
+launch() { port=$((port + 1)); "$sgdrive" launch --nproc 2 --master-port "$port" -- "$@"; }
+compare() { /usr/bin/python3 "$here/compare_runs.py" "$1" "$2" 1e-4; }
+
+# ego-mlp: 6 steps of a global batch of 8.
+cat > "$tmp/ego.json" <<'JSON'
+{"train": {"steps": 6, "batch_size": 8, "lr": 0.001, "warmup_steps": 1, "log_interval": 1, "eval_interval": 0}}
+JSON
+ego=(train ego-mlp --data "$tmp/mini.sqlite" --config "$tmp/ego.json" --threads 1)
+SGDRIVE_QUIET=1 "$sgdrive" "${ego[@]}" --out "$tmp/ego1" >/dev/null
+SGDRIVE_QUIET=1 launch "${ego[@]}" --out "$tmp/ego2" >/dev/null 2>"$tmp/ego2.log" || { cat "$tmp/ego2.log"; exit 1; }
+grep -q "rank 1 of 2 joined the job" "$tmp/ego2.log"
+[ "$(wc -l <"$tmp/ego2/log.jsonl")" -eq 6 ] || { echo "rank 0 alone should log, once per step"; cat "$tmp/ego2/log.jsonl"; exit 1; }
+compare "$tmp/ego1" "$tmp/ego2"
+
+# Stage 2 on a short stage-1 run: the planner's diffusion loss draws t and ε for the whole batch.
+write_short_run_config "$tmp/run.json"
+SGDRIVE_QUIET=1 "$sgdrive" train world --data "$tmp/mini.sqlite" --config "$tmp/run.json" --out "$tmp/world" \
+  --threads 2 >/dev/null
+cat > "$tmp/stage2.json" <<'JSON'
+{"planner_preset": "tiny", "planner": {"init_mode": "learned_prior"},
+ "train": {"steps": 4, "batch_size": 4, "lr": 0.001, "warmup_steps": 1, "log_interval": 1}}
+JSON
+planner=(train planner --world-run "$tmp/world" --data "$tmp/mini.sqlite" --config "$tmp/stage2.json" --threads 2)
+SGDRIVE_QUIET=1 "$sgdrive" "${planner[@]}" --out "$tmp/plan1" >/dev/null
+SGDRIVE_QUIET=1 launch "${planner[@]}" --out "$tmp/plan2" >/dev/null 2>"$tmp/plan2.log" || { cat "$tmp/plan2.log"; exit 1; }
+compare "$tmp/plan1" "$tmp/plan2"
+# Stopped after 2 steps on 2 ranks, resumed on 1.
+SGDRIVE_QUIET=1 launch "${planner[@]}" --out "$tmp/plan21" --stop-after 2 >/dev/null 2>"$tmp/plan21.log" ||
+  { cat "$tmp/plan21.log"; exit 1; }
+[ "$(cat "$tmp/plan21/latest")" = "step-2" ]
+SGDRIVE_QUIET=1 "$sgdrive" "${planner[@]}" --out "$tmp/plan21" --resume >/dev/null
+compare "$tmp/plan1" "$tmp/plan21"
+
+# A batch of 3 does not split over 2 ranks (expect_error records a failure in $status).
+set +e
+sed 's/"batch_size": 8/"batch_size": 3/' "$tmp/ego.json" > "$tmp/ego3.json"
+port=$((port + 1))
+expect_error "does not split evenly over 2 ranks" "$sgdrive" launch --nproc 2 --master-port "$port" -- \
+  train ego-mlp --data "$tmp/mini.sqlite" --config "$tmp/ego3.json" --threads 1 --out "$tmp/ego3"
+# Stage 1 runs on one rank for now, and says so.
+port=$((port + 1))
+expect_error "runs on one rank only" "$sgdrive" launch --nproc 2 --master-port "$port" -- \
+  train world --data "$tmp/mini.sqlite" --config "$tmp/run.json" --out "$tmp/world2" --threads 1
+
+set -e
+
+# Rank 1 killed mid-run: the job fails within the timeout and names it.
+sed 's/"steps": 6/"steps": 1000000/' "$tmp/ego.json" > "$tmp/ego_long.json"
+port=$((port + 1))
+start=$(date +%s)
+SGDRIVE_DIST_TIMEOUT=60 "$sgdrive" launch --nproc 2 --master-port "$port" -- train ego-mlp --data "$tmp/mini.sqlite" \
+  --config "$tmp/ego_long.json" --threads 1 --out "$tmp/ego_long" >/dev/null 2>"$tmp/long.log" &
+job=$!
+for _ in $(seq 1 600); do [ -s "$tmp/ego_long/log.jsonl" ] && break; sleep 0.1; done
+[ -s "$tmp/ego_long/log.jsonl" ] || { echo "the long run never logged"; cat "$tmp/long.log"; exit 1; }
+pid=$(sed -n 's/^launch: rank 1 is pid \([0-9]*\)$/\1/p' "$tmp/long.log")
+kill -9 "$pid"
+job_status=0; wait "$job" || job_status=$?
+[ "$job_status" -ne 0 ] || { echo "the job succeeded with a rank killed"; exit 1; }
+[ $(($(date +%s) - start)) -lt 120 ] || { echo "the job took too long to fail"; exit 1; }
+grep -q "rank 1 (pid $pid) was killed by signal 9" "$tmp/long.log" || { cat "$tmp/long.log"; exit 1; }
+exit $status
