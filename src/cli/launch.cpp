@@ -31,7 +31,7 @@ void add_launch(CLI::App& app) {
       "Run an sgdrive command as a distributed job on this node, as torchrun would: N ranks, each with RANK, "
       "WORLD_SIZE, LOCAL_RANK, LOCAL_WORLD_SIZE, MASTER_ADDR and MASTER_PORT set. Rendezvous is c10d's TCPStore "
       "on rank 0's host, collectives run on Gloo. When a rank fails, the others are stopped and the job exits "
-      "non-zero naming it. Example: sgdrive launch --nproc 2 -- train planner --world-run W --data D --out P");
+      "non-zero naming it. Example: sgdrive launch --nproc 2 -- train planner --world W --data D --out P");
   LaunchOptions& o = request->options;
   cmd->add_option("--nproc", o.nproc, "Ranks on this node (torchrun's --nproc-per-node)")->capture_default_str();
   cmd->add_option("--nnodes", o.nnodes, "Nodes in the job; run the same command on each with its --node-rank")

@@ -19,6 +19,7 @@
 #include "model/torch_threads.h"
 #include "scene/dataset.h"
 #include "train/checkpoint.h"
+#include "train/process_group.h"
 #include "train/planner_run.h"
 #include "train/query_cache.h"
 #include "train/stage_runs.h"
@@ -155,6 +156,7 @@ Rewards score_rollouts(const torch::Tensor& trajectories, const std::vector<cons
 }  // namespace
 
 RftReport train_rft(const RftOptions& options) {
+  require_one_rank("train rft (stage 3)");
   use_one_intra_op_thread();
   const std::string world_run = world_run_of(options.planner_run);
   fs::create_directories(options.out);
@@ -182,7 +184,6 @@ RftReport train_rft(const RftOptions& options) {
 
   const DiffGrpoConfig& grpo = config.grpo;
   std::optional<double> first_reward;
-  require_one_rank("train rft (stage 3)");
   const BatchLoss loss = [&](const MicroBatch& micro) {
     const std::vector<int64_t> samples = micro.local();
     const CachedBatch batch = cache.batch(samples);

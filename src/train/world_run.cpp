@@ -17,6 +17,7 @@
 #include "model/vlm/weights.h"
 #include "model/world/image_object_head.h"
 #include "train/checkpoint.h"
+#include "train/process_group.h"
 #include "train/trainer.h"
 #include "train/world_evaluation.h"
 #include "train/world_train.h"
@@ -59,7 +60,6 @@ StageReport train_stage(const std::string& name, const TrainConfig& train, SGDri
   const bool resume = has_checkpoint(dir.string());
   // The generator torch's checkpoint state holds, so a resumed run draws the same BCE subsets.
   torch::Generator generator = at::detail::getDefaultCPUGenerator();
-  require_one_rank("train world (stage 1)");
   const BatchLoss loss = [&](const MicroBatch& micro) {
     std::vector<const world_model::WorldExample*> batch;
     for (int64_t i : micro.local()) batch.push_back(&examples[size_t(i)]);
@@ -139,7 +139,6 @@ StageReport pretrain_vision(const VisionPretrainingConfig& config, SGDrive& mode
                             std::map<std::string, double>& evaluation) {
   const fs::path dir = fs::path(options.out) / "vision";
   VisionPretrainer pretrainer(model);
-  require_one_rank("train world (vision pretraining)");
   const BatchLoss loss = [&](const MicroBatch& micro) {
     const std::vector<int64_t> indices = micro.local();
     std::vector<torch::Tensor> labels, centres;
@@ -391,6 +390,7 @@ std::string with_pretrained_model(const std::string& config_json, const std::str
 }
 
 WorldTrainReport train_world(const WorldTrainOptions& options) {
+  require_one_rank("train world (stage 1)");
   // The configuration: on resume the run's own (a different --config is an error), else --config.
   const std::string run_config_path = (fs::path(options.out) / "config.json").string();
   std::string where = run_config_path, config_json;

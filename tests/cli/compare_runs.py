@@ -1,10 +1,13 @@
 """Compares two sgdrive training runs (the distributed CLI test's helper; Debian's python3-numpy).
 
-  compare_runs.py RUN_A RUN_B TOLERANCE
+  compare_runs.py RUN_A RUN_B LOSS_TOLERANCE WEIGHT_TOLERANCE
 
-Every logged loss of A's log.jsonl equals B's at the same step to TOLERANCE (relative to
-max(1, |value|)), and every tensor of the latest checkpoints' model.safetensors too. Prints the
-largest differences; exits 1 on a mismatch.
+Every logged loss of A's log.jsonl equals B's at the same step to LOSS_TOLERANCE (relative to
+max(1, |value|)), and the weights of the latest checkpoints (model.safetensors) agree: at most
+one in 10 000 differs by more than 1e-5, none by more than WEIGHT_TOLERANCE. (AdamW moves an
+element by about lr per step whatever the size of its gradient, so a gradient near eps that
+differs by rounding can move its element by up to lr · steps: a few such elements are expected.)
+Prints the largest differences; exits 1 on a mismatch.
 """
 import json
 import struct
@@ -38,8 +41,8 @@ def latest_model(run):
     return read_safetensors(Path(run) / (Path(run) / "latest").read_text().strip() / "model.safetensors")
 
 
-def main(a, b, tolerance):
-    tolerance = float(tolerance)
+def main(a, b, loss_tolerance, weight_tolerance):
+    loss_tolerance, weight_tolerance = float(loss_tolerance), float(weight_tolerance)
     worst = 0.0
     la, lb = losses(a), losses(b)
     if sorted(la) != sorted(lb):
@@ -51,9 +54,11 @@ def main(a, b, tolerance):
     ma, mb = latest_model(a), latest_model(b)
     if sorted(ma) != sorted(mb):
         sys.exit("the checkpoints hold different tensors")
-    weights = max(float(np.max(np.abs(ma[k] - mb[k]))) if ma[k].size else 0.0 for k in ma)
-    print(f"largest loss difference {worst:.3g}, largest weight difference {weights:.3g} (tolerance {tolerance:g})")
-    if worst > tolerance or weights > tolerance:
+    diffs = np.concatenate([np.abs(ma[k] - mb[k]) for k in ma])
+    weights, outliers = float(diffs.max(initial=0.0)), float(np.mean(diffs > 1e-5)) if diffs.size else 0.0
+    print(f"largest loss difference {worst:.3g} (tolerance {loss_tolerance:g}); largest weight difference "
+          f"{weights:.3g} (tolerance {weight_tolerance:g}), {outliers:.2g} of {diffs.size} weights beyond 1e-5")
+    if worst > loss_tolerance or weights > weight_tolerance or outliers > 1e-4:
         sys.exit(1)
 
 

@@ -2,9 +2,10 @@
 # Distributed training on c10d (TCPStore rendezvous, Gloo over loopback), two ranks started by
 # `sgdrive launch`:
 # - ego-mlp and the stage-2 planner on 2 ranks equal the 1-rank run of the same global batch: every
-#   logged loss and every weight of the last checkpoint to 1e-4 (float32 sums taken in another
-#   order — each rank's mean over half the batch, then the mean of the two — through a few AdamW
-#   steps); both ranks agree on their weights at the start and at the end (the trainer checks);
+#   logged loss to 1e-5 and the weights of the last checkpoint as compare_runs.py says (float32
+#   sums taken in another order — each rank's mean over half the batch, then the mean of the two —
+#   through a few AdamW steps); both ranks hold the same weights at the start and at the end (the
+#   trainer checks);
 # - only rank 0 writes: one log row per step;
 # - a planner run stopped after 2 steps on 2 ranks resumes on 1 rank to the 1-rank run's result;
 # - a rank killed mid-run fails the job within the collective timeout, naming the rank;
@@ -12,13 +13,14 @@
 set -eu
 sgdrive=$1
 here=$(dirname "$0")
-tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
+tmp=$(mktemp -d); trap '[ -n "${KEEP:-}" ] || rm -rf "$tmp"' EXIT
 source "$here/mini_world.bash"
 source "$here/expect_error.bash"
 make_mini_world "$sgdrive" 5 "$tmp/mini.sqlite"
 port=$((20000 + RANDOM % 20000))
 launch() { port=$((port + 1)); "$sgdrive" launch --nproc 2 --master-port "$port" -- "$@"; }
-compare() { /usr/bin/python3 "$here/compare_runs.py" "$1" "$2" 1e-4; }
+# Losses to 1e-5; weights: see compare_runs.py (lr 1e-3 × 6 steps bounds an element's whole movement).
+compare() { /usr/bin/python3 "$here/compare_runs.py" "$1" "$2" 1e-5 1e-3; }
 
 # ego-mlp: 6 steps of a global batch of 8.
 cat > "$tmp/ego.json" <<'JSON'
@@ -39,14 +41,14 @@ cat > "$tmp/stage2.json" <<'JSON'
 {"planner_preset": "tiny", "planner": {"init_mode": "learned_prior"},
  "train": {"steps": 4, "batch_size": 4, "lr": 0.001, "warmup_steps": 1, "log_interval": 1}}
 JSON
-planner=(train planner --world-run "$tmp/world" --data "$tmp/mini.sqlite" --config "$tmp/stage2.json" --threads 2)
+planner=(train planner --world "$tmp/world" --data "$tmp/mini.sqlite" --config "$tmp/stage2.json" --threads 2)
 SGDRIVE_QUIET=1 "$sgdrive" "${planner[@]}" --out "$tmp/plan1" >/dev/null
 SGDRIVE_QUIET=1 launch "${planner[@]}" --out "$tmp/plan2" >/dev/null 2>"$tmp/plan2.log" || { cat "$tmp/plan2.log"; exit 1; }
 compare "$tmp/plan1" "$tmp/plan2"
 # Stopped after 2 steps on 2 ranks, resumed on 1.
 SGDRIVE_QUIET=1 launch "${planner[@]}" --out "$tmp/plan21" --stop-after 2 >/dev/null 2>"$tmp/plan21.log" ||
   { cat "$tmp/plan21.log"; exit 1; }
-[ "$(cat "$tmp/plan21/latest")" = "step-2" ]
+[ "$(cat "$tmp/plan21/latest")" = "step-00000002" ]
 SGDRIVE_QUIET=1 "$sgdrive" "${planner[@]}" --out "$tmp/plan21" --resume >/dev/null
 compare "$tmp/plan1" "$tmp/plan21"
 
