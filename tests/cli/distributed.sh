@@ -33,6 +33,16 @@ grep -q "rank 1 of 2 joined the job" "$tmp/ego2.log"
 [ "$(wc -l <"$tmp/ego2/log.jsonl")" -eq 6 ] || { echo "rank 0 alone should log, once per step"; cat "$tmp/ego2/log.jsonl"; exit 1; }
 compare "$tmp/ego1" "$tmp/ego2"
 
+# Any launcher that sets torchrun's variables works, e.g. two ranks started by hand. (Debian's
+# torchrun, torch 1.13 on Python 3.11, fails before starting a rank: its elastic agent's Std flags.)
+port=$((port + 1))
+for rank in 0 1; do
+  RANK=$rank WORLD_SIZE=2 LOCAL_RANK=$rank LOCAL_WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 MASTER_PORT=$port SGDRIVE_QUIET=1 \
+    "$sgdrive" "${ego[@]}" --out "$tmp/ego_by_hand" >/dev/null 2>"$tmp/by_hand_$rank.log" &
+done
+wait %1 && wait %2 || { cat "$tmp"/by_hand_*.log; exit 1; }
+compare "$tmp/ego1" "$tmp/ego_by_hand"
+
 # Stage 2 on a short stage-1 run: the planner's diffusion loss draws t and ε for the whole batch.
 write_short_run_config "$tmp/run.json"
 SGDRIVE_QUIET=1 "$sgdrive" train world --data "$tmp/mini.sqlite" --config "$tmp/run.json" --out "$tmp/world" \
