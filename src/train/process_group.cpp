@@ -164,6 +164,12 @@ void ProcessGroup::barrier(std::chrono::milliseconds timeout) {
   run_collective(*this, "barrier", [&] { return backend_->group->barrier(options); });
 }
 
+void ProcessGroup::main_first(const std::function<void()>& setup) {
+  if (main()) setup();
+  barrier();
+  if (!main()) setup();
+}
+
 void ProcessGroup::require_same_weights(torch::nn::Module& model, const std::string& what) {
   if (!backend_) return;
   const std::vector<int64_t> sums = all_gather(weights_checksum(model));

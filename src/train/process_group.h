@@ -9,6 +9,7 @@
 #include <torch/torch.h>
 
 #include <chrono>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -44,6 +45,9 @@ class ProcessGroup {
   std::vector<int64_t> all_gather(int64_t value);
   // Waits for every rank; `timeout` overrides the group's (e.g. while rank 0 alone builds a cache).
   void barrier(std::chrono::milliseconds timeout = std::chrono::milliseconds(0));
+  // Runs `setup` on rank 0 and then, once rank 0 is done, on the other ranks: for the steps that
+  // write a run's files where they are missing and read them otherwise, so that the others only read.
+  void main_first(const std::function<void()>& setup);
   // Error unless every rank holds the same bytes in `model`'s parameters and buffers as rank 0.
   void require_same_weights(torch::nn::Module& model, const std::string& what);
 
@@ -53,8 +57,8 @@ class ProcessGroup {
   std::shared_ptr<Backend> backend_;  // null for a group of one
 };
 
-// Error in a distributed job: for the stages whose stochastic losses do not yet draw for the whole
-// micro-batch (stage 1 and its vision pretraining, stage 3), which run on one rank.
+// Error in a distributed job: for the stage whose losses are not yet shared out over ranks
+// (stage 1 and its vision pretraining: batch-level normalisers and voxel draws), which runs on one rank.
 void require_one_rank(const std::string& what);
 
 // The rows [begin, end) of a batch of `batch` rows this rank computes: contiguous, equal shares.

@@ -156,15 +156,18 @@ Rewards score_rollouts(const torch::Tensor& trajectories, const std::vector<cons
 }  // namespace
 
 RftReport train_rft(const RftOptions& options) {
-  require_one_rank("train rft (stage 3)");
   use_one_intra_op_thread();
+  ProcessGroup& group = ProcessGroup::world();
   const std::string world_run = world_run_of(options.planner_run);
-  fs::create_directories(options.out);
-  std::string where;
-  const std::string config_json = rft_config_json(options, world_run, where);
+  std::string where, config_json;
+  // Writes the run's files where they are missing, reads them otherwise: rank 0 first, then the others.
+  group.main_first([&] {
+    fs::create_directories(options.out);
+    config_json = rft_config_json(options, world_run, where);
+    link_world_run(options.out, world_run);  // the agent of RUN3 reads the same VLM as RUN2's
+    link_run(options.out, "planner.json", "planner_run", options.planner_run);  // a rerun starts from the same one
+  });
   const RftRunConfig config = parse_rft_config(config_json, where);
-  link_world_run(options.out, world_run);  // the agent of RUN3 reads the same VLM as RUN2's
-  link_run(options.out, "planner.json", "planner_run", options.planner_run);  // a rerun starts from the same one
 
   const QueryCache cache((fs::path(options.planner_run) / ("cache-" + options.split)).string());
   RftReport report;
@@ -188,20 +191,25 @@ RftReport train_rft(const RftOptions& options) {
     const std::vector<int64_t> samples = micro.local();
     const CachedBatch batch = cache.batch(samples);
     at::Generator generator = at::detail::getDefaultCPUGenerator();  // a checkpoint restores it
+    // Every chain draws its noise as the whole micro-batch's chain would (this rank's scenes' rows).
+    const int64_t scenes = int64_t(micro.samples.size()), group_size = grpo.group_size;
+    planner::SamplerOptions rollout = grpo.rollout, reference_rollout = grpo.rollout;
+    rollout.rows = {micro.rows.begin * group_size, scenes * group_size};
+    reference_rollout.rows = {micro.rows.begin, scenes};
     // G rollouts per scene from the current policy, scored by the PDM score (§9.4).
-    const planner::PlannerContext grouped = policy->context(repeat_each(batch.inputs, grpo.group_size));
-    const planner::DdimChain rollouts = policy->sample_chain(grouped, grpo.rollout, generator);
+    const planner::PlannerContext grouped = policy->context(repeat_each(batch.inputs, group_size));
+    const planner::DdimChain rollouts = policy->sample_chain(grouped, rollout, generator);
     std::vector<const MetricCache*> caches;
     for (int64_t s : samples) caches.push_back(&metric_caches[size_t(s)]);
     const Rewards r = score_rollouts(rollouts.result(), caches, grpo.group_size, config.reward, options.threads);
     const torch::Tensor advantages = planner::group_advantages(r.reward).flatten();
     // One chain per scene of the frozen stage-2 planner for the behaviour-cloning term.
     const planner::DdimChain reference_chain =
-        reference->sample_chain(reference->context(batch.inputs), grpo.rollout, generator);
+        reference->sample_chain(reference->context(batch.inputs), reference_rollout, generator);
     const planner::DiffGrpoLoss l = planner::diff_grpo_loss(
         planner::chain_log_probs(*policy, grouped, rollouts, grpo), advantages,
         planner::chain_log_probs(*policy, policy->context(batch.inputs), reference_chain, grpo), grpo);
-    if (!first_reward) first_reward = r.pdms.mean().item<double>();
+    if (!first_reward) first_reward = group.mean({r.pdms.mean().item<double>()})[0];  // every rank's scenes
     return LossTerms{l.total,
                      {{"policy", l.policy}, {"bc", l.behaviour_cloning}, {"reward", r.reward.mean()}, {"pdms", r.pdms.mean()}}};
   };

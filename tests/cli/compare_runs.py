@@ -48,7 +48,7 @@ def main(a, b, loss_tolerance, weight_tolerance):
     if sorted(la) != sorted(lb):
         sys.exit(f"logged steps differ: {sorted(la)} vs {sorted(lb)}")
     for step in la:
-        for key in ("loss", "epsilon", "prior_l1"):
+        for key in ("loss", "epsilon", "prior_l1", "policy", "bc", "reward", "pdms"):
             if key in la[step]:
                 worst = max(worst, abs(la[step][key] - lb[step][key]) / max(1.0, abs(la[step][key])))
     ma, mb = latest_model(a), latest_model(b)

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Distributed training on c10d (TCPStore rendezvous, Gloo over loopback), two ranks started by
 # `sgdrive launch`:
-# - ego-mlp and the stage-2 planner on 2 ranks equal the 1-rank run of the same global batch: every
+# - ego-mlp, the stage-2 planner and stage 3 on 2 ranks equal the 1-rank run of the same global batch: every
 #   logged loss to 1e-5 and the weights of the last checkpoint as compare_runs.py says (float32
 #   sums taken in another order — each rank's mean over half the batch, then the mean of the two —
 #   through a few AdamW steps); both ranks hold the same weights at the start and at the end (the
@@ -9,7 +9,7 @@
 # - only rank 0 writes: one log row per step;
 # - a planner run stopped after 2 steps on 2 ranks resumes on 1 rank to the 1-rank run's result;
 # - a rank killed mid-run fails the job within the collective timeout, naming the rank;
-# - a batch that does not split over the ranks, and a stage that runs on one rank only, are clear errors.
+# - a batch that does not split over the ranks, and stage 1 (one rank only, for now), are clear errors.
 set -eu
 sgdrive=$1
 here=$(dirname "$0")
@@ -61,6 +61,13 @@ SGDRIVE_QUIET=1 launch "${planner[@]}" --out "$tmp/plan21" --stop-after 2 >/dev/
 [ "$(cat "$tmp/plan21/latest")" = "step-00000002" ]
 SGDRIVE_QUIET=1 "$sgdrive" "${planner[@]}" --out "$tmp/plan21" --resume >/dev/null
 compare "$tmp/plan1" "$tmp/plan21"
+
+# Stage 3 (DiffGRPO) from that planner: each rank rolls out and scores its own scenes; the chains
+# draw their noise as the whole batch's would.
+rft=(train rft --planner "$tmp/plan1" --data "$tmp/mini.sqlite" --threads 1)
+SGDRIVE_QUIET=1 "$sgdrive" "${rft[@]}" --out "$tmp/rft1" >/dev/null
+SGDRIVE_QUIET=1 launch "${rft[@]}" --out "$tmp/rft2" >/dev/null 2>"$tmp/rft2.log" || { cat "$tmp/rft2.log"; exit 1; }
+compare "$tmp/rft1" "$tmp/rft2"
 
 # A batch of 3 does not split over 2 ranks (expect_error records a failure in $status).
 set +e

@@ -75,6 +75,16 @@ DdimTransition ddim_transition(const torch::Tensor& x, const torch::Tensor& eps_
   return {std::sqrt(alpha_bar_prev) * x0 + direction * eps, std::max(sigma, min_std)};
 }
 
+torch::Tensor batch_normal(const std::vector<int64_t>& shape, const BatchRows& rows, c10::optional<at::Generator> generator,
+                           const torch::TensorOptions& options) {
+  const int64_t b = shape.at(0), of = rows.of > 0 ? rows.of : b;
+  require(rows.begin >= 0 && rows.begin + b <= of, "rows {}..{} do not lie in a batch of {}", rows.begin,
+          rows.begin + b - 1, of);
+  std::vector<int64_t> whole = shape;
+  whole[0] = of;
+  return torch::randn(whole, generator, options).narrow(0, rows.begin, b);
+}
+
 DdimChain ddim_sample(const DiffusionSchedule& schedule, const std::vector<int64_t>& timesteps,
                       const torch::Tensor& start, const Denoiser& denoiser, const SamplerOptions& options,
                       at::Generator generator) {
@@ -86,7 +96,7 @@ DdimChain ddim_sample(const DiffusionSchedule& schedule, const std::vector<int64
                                                 alpha_bar_prev(schedule, timesteps, i), options.eta, options.min_std);
     torch::Tensor next = step.mean;
     if (options.eta > 0) {
-      const torch::Tensor z = torch::randn(x.sizes(), generator, x.options());
+      const torch::Tensor z = batch_normal(x.sizes().vec(), options.rows, generator, x.options());
       next = next + step.std * z.clamp(-options.noise_clip, options.noise_clip);
     }
     chain.states.push_back(next);

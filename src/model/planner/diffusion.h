@@ -53,10 +53,22 @@ struct DdimTransition {
 DdimTransition ddim_transition(const torch::Tensor& x, const torch::Tensor& eps_hat, double alpha_bar,
                                double alpha_bar_prev, double eta, double min_std);
 
+// Where a batch lies in a larger one, for its random draws: they are drawn for all `of` rows and
+// rows begin .. begin + B - 1 kept, so a rank's share of a distributed micro-batch
+// (train/trainer.h) gets the numbers the whole batch would. of = 0: the batch is the whole one.
+struct BatchRows {
+  int64_t begin = 0, of = 0;
+};
+// N(0, I) of `shape` [B, ...] as rows `rows` of a batch of rows.of (B when 0) would draw it, from
+// `generator` (nullopt: torch's default one).
+torch::Tensor batch_normal(const std::vector<int64_t>& shape, const BatchRows& rows, c10::optional<at::Generator> generator,
+                           const torch::TensorOptions& options);
+
 struct SamplerOptions {
   double eta = 1;         // 0: deterministic (no noise is drawn)
   double min_std = 1e-4;  // noise floor per step (§8.4 step 4; §9.4 rollouts use 0.04)
   double noise_clip = 1;  // z clipped to ±noise_clip (§8.4: 1; §9.4 rollouts: 5)
+  BatchRows rows;         // the batch's place in a larger one, for every draw of the chain
 };
 
 // ε̂ of the model for the states x [B, ...] at timestep t.

@@ -115,8 +115,9 @@ PlannerLoss SGDrivePlannerImpl::loss(const PlannerInputs& in, const torch::Tenso
           "planner loss: the future must be [{}, {}, 3]", b, config.poses);
   require(rows.begin >= 0 && rows.begin + b <= of, "planner loss: rows {}..{} do not lie in a batch of {}", rows.begin,
           rows.begin + b - 1, of);
+  // Torch's default generator, as randint and randn_like draw: the whole batch's t, then its ε.
   const torch::Tensor t = torch::randint(0, config.diffusion_steps, {of}, torch::kLong).narrow(0, rows.begin, b);
-  const torch::Tensor noise = torch::randn({of, config.poses, 3}, future.options()).narrow(0, rows.begin, b);
+  const torch::Tensor noise = batch_normal({b, config.poses, 3}, rows, c10::nullopt, future.options());
   const torch::Tensor eps_hat = forward(q_sample(schedule, future, t, noise), t, ctx);
   PlannerLoss out;
   out.total = out.epsilon = (eps_hat - noise).pow(2).mean();
@@ -131,7 +132,7 @@ DdimChain SGDrivePlannerImpl::sample_chain(const PlannerContext& ctx, const Samp
                                            at::Generator generator) {
   torch::NoGradGuard no_grad;
   const int64_t b = ctx.batch();
-  const torch::Tensor noise = torch::randn({b, config.poses, 3}, generator, ctx.ego_feature.options());
+  const torch::Tensor noise = batch_normal({b, config.poses, 3}, options.rows, generator, ctx.ego_feature.options());
   std::vector<int64_t> timesteps = ddim_timesteps(config.diffusion_steps, config.ddim_steps);
   torch::Tensor start = noise;
   if (config.init_mode == InitMode::kLearnedPrior) {

@@ -36,13 +36,6 @@ struct PlannerContext {
   int64_t batch() const { return ego_feature.size(0); }
 };
 
-// Where a batch lies in a larger one, for the loss's random draws: t and ε are drawn for all `of`
-// rows and rows begin .. begin + B - 1 kept, so a rank's share of a distributed micro-batch
-// (train/trainer.h) gets the draws the whole batch would. of = 0: the batch is the whole one.
-struct BatchRows {
-  int64_t begin = 0, of = 0;
-};
-
 struct PlannerLoss {
   torch::Tensor total;    // epsilon + prior_loss_weight · prior
   torch::Tensor epsilon;  // §7 stage 2: mean over (B, 8, 3) of (ε − ε̂)²
