@@ -19,14 +19,13 @@ namespace {
 // strictly right after fork(); setenv and execvp are what every launcher does here in practice.
 [[noreturn]] void exec_rank(const LaunchOptions& o, int local_rank, const std::vector<std::string>& command) {
   const int rank = o.node_rank * o.nproc + local_rank;
-  const std::map<std::string, std::string> env = {
-      {"RANK", std::to_string(rank)},
-      {"WORLD_SIZE", std::to_string(o.nproc * o.nnodes)},
-      {"LOCAL_RANK", std::to_string(local_rank)},
-      {"LOCAL_WORLD_SIZE", std::to_string(o.nproc)},
-      {"GROUP_RANK", std::to_string(o.node_rank)},
-      {"MASTER_ADDR", o.master_addr},
-      {"MASTER_PORT", std::to_string(o.master_port)}};
+  const std::map<std::string, std::string> env = {{"RANK", std::to_string(rank)},
+                                                  {"WORLD_SIZE", std::to_string(o.nproc * o.nnodes)},
+                                                  {"LOCAL_RANK", std::to_string(local_rank)},
+                                                  {"LOCAL_WORLD_SIZE", std::to_string(o.nproc)},
+                                                  {"GROUP_RANK", std::to_string(o.node_rank)},
+                                                  {"MASTER_ADDR", o.master_addr},
+                                                  {"MASTER_PORT", std::to_string(o.master_port)}};
   for (const auto& [name, value] : env) setenv(name.c_str(), value.c_str(), 1);
   std::vector<char*> argv;
   for (const std::string& a : command) argv.push_back(const_cast<char*>(a.c_str()));
@@ -73,8 +72,7 @@ LaunchResult launch_ranks(const LaunchOptions& o, const std::vector<std::string>
         result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
         result.failure = describe(rank, pid, status);
         for (const auto& [other, _] : running) kill(other, SIGTERM);
-        deadline = std::chrono::steady_clock::now() +
-                   std::chrono::milliseconds(static_cast<int64_t>(o.grace_s * 1000));
+        deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(static_cast<int64_t>(o.grace_s * 1000));
       }
       continue;
     }

@@ -9,9 +9,9 @@
 namespace sgdrive {
 
 struct LaunchOptions {
-  int nproc = 1;        // ranks on this node (torchrun --nproc-per-node)
-  int nnodes = 1;       // nodes in the job
-  int node_rank = 0;    // this node: its ranks are node_rank · nproc .. + nproc - 1
+  int nproc = 1;                          // ranks on this node (torchrun --nproc-per-node)
+  int nnodes = 1;                         // nodes in the job
+  int node_rank = 0;                      // this node: its ranks are node_rank · nproc .. + nproc - 1
   std::string master_addr = "127.0.0.1";  // rank 0's host: the TCPStore of the rendezvous
   int master_port = 29500;
   double grace_s = 10;  // after a rank fails, the others get SIGTERM, then SIGKILL after this

@@ -34,8 +34,8 @@ RankEnvironment rank_environment(const EnvLookup& lookup) {
   if (!lookup("WORLD_SIZE")) return env;
   env.world_size = integer(lookup, "WORLD_SIZE", 1, 1 << 20);
   env.rank = integer(lookup, "RANK", 0, env.world_size - 1);
-  env.local_world_size = lookup("LOCAL_WORLD_SIZE") ? integer(lookup, "LOCAL_WORLD_SIZE", 1, env.world_size)
-                                                    : env.world_size;
+  env.local_world_size =
+      lookup("LOCAL_WORLD_SIZE") ? integer(lookup, "LOCAL_WORLD_SIZE", 1, env.world_size) : env.world_size;
   env.local_rank = lookup("LOCAL_RANK") ? integer(lookup, "LOCAL_RANK", 0, env.local_world_size - 1) : env.rank;
   const std::optional<std::string> addr = lookup("MASTER_ADDR");
   require(addr.has_value() && !addr->empty(), "MASTER_ADDR is not set: a distributed job (WORLD_SIZE set) needs it");

@@ -2,11 +2,11 @@
 
 #include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
-#include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
-#include <torch/csrc/distributed/c10d/TCPStore.hpp>
 
 #include <cstring>
 #include <map>
+#include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
+#include <torch/csrc/distributed/c10d/TCPStore.hpp>
 
 #include "common/error.h"
 
@@ -33,7 +33,8 @@ int64_t weights_checksum(torch::nn::Module& model) {
   auto add = [&](const torch::Tensor& t) {
     const torch::Tensor bytes = t.detach().to(torch::kCPU).contiguous();
     const auto* p = static_cast<const unsigned char*>(bytes.data_ptr());
-    for (size_t i = 0, n = size_t(bytes.numel()) * bytes.element_size(); i < n; ++i) hash = (hash ^ p[i]) * 1099511628211ull;
+    for (size_t i = 0, n = size_t(bytes.numel()) * bytes.element_size(); i < n; ++i)
+      hash = (hash ^ p[i]) * 1099511628211ull;
   };
   for (const auto& p : model.named_parameters()) add(p.value());
   for (const auto& b : model.named_buffers()) add(b.value());
@@ -68,10 +69,12 @@ ProcessGroup::ProcessGroup(const RankEnvironment& env, std::chrono::milliseconds
     auto options = c10d::ProcessGroupGloo::Options::create(timeout);
     // GLOO_SOCKET_IFNAME as torch reads it; a one-node job talks over loopback.
     const std::optional<std::string> interface = process_env("GLOO_SOCKET_IFNAME");
-    if (interface) options->devices.push_back(c10d::ProcessGroupGloo::createDeviceForInterface(*interface));
+    if (interface)
+      options->devices.push_back(c10d::ProcessGroupGloo::createDeviceForInterface(*interface));
     else if (env.local_world_size == env.world_size)
       options->devices.push_back(c10d::ProcessGroupGloo::createDeviceForHostname("127.0.0.1"));
-    else options->devices.push_back(c10d::ProcessGroupGloo::createDefaultDevice());
+    else
+      options->devices.push_back(c10d::ProcessGroupGloo::createDefaultDevice());
     options->threads = 2;
     backend_->group = c10::make_intrusive<c10d::ProcessGroupGloo>(backend_->store, env.rank, env.world_size, options);
   } catch (const std::exception& e) {
@@ -105,7 +108,8 @@ ProcessGroup::Traffic ProcessGroup::average_gradients(const std::vector<torch::T
   std::vector<torch::Tensor> has = {torch::zeros({int64_t(params.size())})};
   auto flags = has[0].accessor<float, 1>();
   for (size_t i = 0; i < params.size(); ++i) flags[int64_t(i)] = params[i].grad().defined() ? 1.0f : 0.0f;
-  run_collective(*this, "all-reduce of which parameters have gradients", [&] { return backend_->group->allreduce(has); });
+  run_collective(*this, "all-reduce of which parameters have gradients",
+                 [&] { return backend_->group->allreduce(has); });
   std::vector<torch::Tensor> grads;
   for (size_t i = 0; i < params.size(); ++i) {
     if (flags[int64_t(i)] == 0) continue;
@@ -176,18 +180,23 @@ void ProcessGroup::require_same_weights(torch::nn::Module& model, const std::str
   std::vector<int> differ;
   for (int r = 1; r < size(); ++r)
     if (sums[size_t(r)] != sums[0]) differ.push_back(r);
-  require(differ.empty(), "{}: rank(s) {} start from other weights than rank 0 (checksums of every parameter and buffer "
-          "differ): every rank must build or load the same model", what, fmt::join(differ, ", "));
+  require(differ.empty(),
+          "{}: rank(s) {} start from other weights than rank 0 (checksums of every parameter and buffer "
+          "differ): every rank must build or load the same model",
+          what, fmt::join(differ, ", "));
 }
 
 void require_one_rank(const std::string& what) {
   const ProcessGroup& group = ProcessGroup::world();
-  require(group.size() == 1, "{}: runs on one rank only, for now (this job has {}): its random draws are not yet "
-          "shared out over ranks; run it without torchrun / sgdrive launch", what, group.size());
+  require(group.size() == 1,
+          "{}: runs on one rank only, for now (this job has {}): its random draws are not yet "
+          "shared out over ranks; run it without torchrun / sgdrive launch",
+          what, group.size());
 }
 
 RowRange rank_rows(const ProcessGroup& group, int64_t batch, const std::string& what) {
-  require(batch % group.size() == 0, "{}: a batch of {} does not split evenly over {} ranks", what, batch, group.size());
+  require(batch % group.size() == 0, "{}: a batch of {} does not split evenly over {} ranks", what, batch,
+          group.size());
   const int64_t share = batch / group.size();
   return {group.rank() * share, (group.rank() + 1) * share};
 }

@@ -184,8 +184,8 @@ SGDrivePlannerReport train_sgdrive_planner(const SGDrivePlannerOptions& options)
   if (group.main()) {
     link_world_run(options.out, options.world_run);
     stage_config_path(options.config_path, options.out, options.world_run, "stage2", /*optional=*/false);
-    report.train_cache = cache_query_states(options.world_run, options.data, options.split, train_cache,
-                                            options.threads, options.fp16);
+    report.train_cache =
+        cache_query_states(options.world_run, options.data, options.split, train_cache, options.threads, options.fp16);
     if (!eval_cache.empty())
       report.eval_cache = cache_query_states(options.world_run, options.data, options.eval_split, eval_cache,
                                              options.threads, options.fp16);

@@ -81,8 +81,8 @@ planner::PlannerInputs planner_inputs(WorldRun& world, const WorldSample& sample
   const world_model::WorldBatch batch = prompt_batch(world, {&sample});
   const torch::Tensor images = frames ? frames->encode(*world.model->vlm, batch.pixel_values, world.config.features.num_frames)
                                       : torch::Tensor();
-  return {world.model->forward(batch, nullptr, images, world_model::SGDriveRows::queries).states, row_tensor(sample.status.data(), kPlannerStatusDim),
-          row_tensor(sample.history.data(), kHistoryDim)};
+  return {world.model->forward(batch, nullptr, images, world_model::SGDriveRows::queries).states,
+          row_tensor(sample.status.data(), kPlannerStatusDim), row_tensor(sample.history.data(), kHistoryDim)};
 }
 
 }  // namespace sgdrive

@@ -182,7 +182,8 @@ TrainSummary train_model(const TrainConfig& config, torch::nn::Module& model, in
   group.require_same_weights(model, run.label + ", after training");  // the ranks took the same steps
   summary.steps = state.step;
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (summary.checkpoint.empty()) summary.checkpoint = latest_checkpoint(run.dir);  // resumed a finished run, or not rank 0
+  if (summary.checkpoint.empty())
+    summary.checkpoint = latest_checkpoint(run.dir);  // resumed a finished run, or not rank 0
   if (average) average->copy_to(model);  // the caller evaluates what inference will run
   return summary;
 }

@@ -1,13 +1,13 @@
 // The torchrun environment a distributed job reads (common/rank_environment.h) and the launcher
 // that sets it (common/launcher.h), with /bin/sh standing in for the ranks.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
-#include <unistd.h>
 
 #include "common/error.h"
 #include "common/launcher.h"
@@ -42,8 +42,11 @@ TEST(RankEnvironment, WithoutWorldSizeIsOneRank) {
 }
 
 TEST(RankEnvironment, ReadsTorchrunsVariables) {
-  const RankEnvironment env = rank_environment(lookup_in({{"WORLD_SIZE", "8"}, {"RANK", "5"}, {"LOCAL_RANK", "1"},
-                                                          {"LOCAL_WORLD_SIZE", "4"}, {"MASTER_ADDR", "node0"},
+  const RankEnvironment env = rank_environment(lookup_in({{"WORLD_SIZE", "8"},
+                                                          {"RANK", "5"},
+                                                          {"LOCAL_RANK", "1"},
+                                                          {"LOCAL_WORLD_SIZE", "4"},
+                                                          {"MASTER_ADDR", "node0"},
                                                           {"MASTER_PORT", "29400"}}));
   EXPECT_EQ(env.world_size, 8);
   EXPECT_EQ(env.rank, 5);
@@ -64,8 +67,10 @@ TEST(RankEnvironment, BadValuesNameTheVariable) {
       {"WORLD_SIZE", "2"}, {"RANK", "1"}, {"MASTER_ADDR", "h"}, {"MASTER_PORT", "29500"}};
   auto message = [&](const std::string& name, const std::optional<std::string>& value) {
     std::map<std::string, std::string> env = good;
-    if (value) env[name] = *value;
-    else env.erase(name);
+    if (value)
+      env[name] = *value;
+    else
+      env.erase(name);
     try {
       rank_environment(lookup_in(env));
     } catch (const Error& e) {
@@ -97,8 +102,7 @@ TEST(Launcher, EveryRankGetsItsEnvironment) {
   EXPECT_EQ(r.exit_code, 0) << r.failure;
   for (int local = 0; local < 3; ++local) {
     const int rank = 3 + local;  // node 1 of 2, 3 ranks per node
-    EXPECT_EQ(read_all(dir / ("rank-" + std::to_string(rank))),
-              fmt::format("{} 6 {} 3 10.0.0.1 23456\n", rank, local));
+    EXPECT_EQ(read_all(dir / ("rank-" + std::to_string(rank))), fmt::format("{} 6 {} 3 10.0.0.1 23456\n", rank, local));
   }
   fs::remove_all(dir);
 }

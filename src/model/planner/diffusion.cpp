@@ -75,8 +75,8 @@ DdimTransition ddim_transition(const torch::Tensor& x, const torch::Tensor& eps_
   return {std::sqrt(alpha_bar_prev) * x0 + direction * eps, std::max(sigma, min_std)};
 }
 
-torch::Tensor batch_normal(const std::vector<int64_t>& shape, const BatchRows& rows, c10::optional<at::Generator> generator,
-                           const torch::TensorOptions& options) {
+torch::Tensor batch_normal(const std::vector<int64_t>& shape, const BatchRows& rows,
+                           c10::optional<at::Generator> generator, const torch::TensorOptions& options) {
   const int64_t b = shape.at(0), of = rows.of > 0 ? rows.of : b;
   require(rows.begin >= 0 && rows.begin + b <= of, "rows {}..{} do not lie in a batch of {}", rows.begin,
           rows.begin + b - 1, of);

@@ -61,8 +61,8 @@ struct BatchRows {
 };
 // N(0, I) of `shape` [B, ...] as rows `rows` of a batch of rows.of (B when 0) would draw it, from
 // `generator` (nullopt: torch's default one).
-torch::Tensor batch_normal(const std::vector<int64_t>& shape, const BatchRows& rows, c10::optional<at::Generator> generator,
-                           const torch::TensorOptions& options);
+torch::Tensor batch_normal(const std::vector<int64_t>& shape, const BatchRows& rows,
+                           c10::optional<at::Generator> generator, const torch::TensorOptions& options);
 
 struct SamplerOptions {
   double eta = 1;         // 0: deterministic (no noise is drawn)

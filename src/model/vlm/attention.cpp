@@ -77,8 +77,7 @@ torch::Tensor attention(const torch::Tensor& q, const torch::Tensor& k, const to
   for (const AttentionChunk& c : attention_chunks(B, H, L, S, mask)) {
     // Scaling q (rows × D) is cheaper than scaling the scores (rows × S); the mask is added in place.
     torch::Tensor qc = (q.narrow(2, c.begin, c.rows) * scale).reshape({B, Hkv, group * c.rows, D});
-    torch::Tensor scores =
-        torch::matmul(qc, kt.narrow(-1, 0, c.keys)).view({B, H, c.rows, c.keys}).to(torch::kFloat);
+    torch::Tensor scores = torch::matmul(qc, kt.narrow(-1, 0, c.keys)).view({B, H, c.rows, c.keys}).to(torch::kFloat);
     if (mask.defined()) scores.add_(mask.narrow(2, c.begin, c.rows).narrow(3, 0, c.keys));
     torch::Tensor probs = torch::softmax(scores, -1).to(q.scalar_type()).view({B, Hkv, group * c.rows, c.keys});
     outputs.push_back(torch::matmul(probs, v.narrow(2, 0, c.keys)).view({B, H, c.rows, D}));

@@ -57,8 +57,7 @@ class InternVLImpl : public torch::nn::Module {
   // float (0 / -inf, sgdrive.md §5.2); positions: undefined = past .. past+L-1; cache: optional;
   // rows: undefined = every row's state, else only the rows [B, K] asked for (Qwen2ModelImpl).
   torch::Tensor prefill(const torch::Tensor& embeddings, const torch::Tensor& mask = {},
-                        const torch::Tensor& positions = {}, KvCache* cache = nullptr,
-                        const torch::Tensor& rows = {});
+                        const torch::Tensor& positions = {}, KvCache* cache = nullptr, const torch::Tensor& rows = {});
 
   torch::Tensor logits(const torch::Tensor& hidden);  // lm_head
 

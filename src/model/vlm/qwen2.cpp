@@ -9,7 +9,8 @@ namespace {
 // t [B|1, X, L, Y] (a mask or a RoPE table) at the rows [B, K] of its dim 2 → [B, X, K, Y].
 torch::Tensor rows_of(const torch::Tensor& t, const torch::Tensor& rows) {
   const int64_t B = rows.size(0), K = rows.size(1);
-  return t.expand({B, t.size(1), t.size(2), t.size(3)}).gather(2, rows.view({B, 1, K, 1}).expand({B, t.size(1), K, t.size(3)}));
+  return t.expand({B, t.size(1), t.size(2), t.size(3)})
+      .gather(2, rows.view({B, 1, K, 1}).expand({B, t.size(1), K, t.size(3)}));
 }
 
 }  // namespace
@@ -74,9 +75,8 @@ Qwen2DecoderLayerImpl::Qwen2DecoderLayerImpl(const LlmConfig& c) {
   post_attention_layernorm = register_module("post_attention_layernorm", Qwen2RmsNorm(c.hidden, c.rms_eps));
 }
 
-torch::Tensor Qwen2DecoderLayerImpl::forward(const torch::Tensor& x, const DecoderInputs& in,
-                                             torch::Tensor* cache_keys, torch::Tensor* cache_values,
-                                             const torch::Tensor& rows) {
+torch::Tensor Qwen2DecoderLayerImpl::forward(const torch::Tensor& x, const DecoderInputs& in, torch::Tensor* cache_keys,
+                                             torch::Tensor* cache_values, const torch::Tensor& rows) {
   const torch::Tensor residual = rows.defined() ? gather_positions(x, rows) : x;
   torch::Tensor h = residual + self_attn->forward(input_layernorm(x), in, cache_keys, cache_values, rows);
   return h + mlp(post_attention_layernorm(h));
@@ -114,8 +114,8 @@ torch::Tensor Qwen2ModelImpl::forward(const torch::Tensor& embeddings, const tor
   }
   const torch::Tensor kept = rows.defined() ? rows.to(device, torch::kLong) : torch::Tensor();
   if (kept.defined())
-    require(kept.dim() == 2 && kept.size(0) == B && (kept.numel() == 0 || (kept.min().item<int64_t>() >= 0 &&
-                                                                          kept.max().item<int64_t>() < L)),
+    require(kept.dim() == 2 && kept.size(0) == B &&
+                (kept.numel() == 0 || (kept.min().item<int64_t>() >= 0 && kept.max().item<int64_t>() < L)),
             "decoder rows must be [batch {}, K] in [0, {})", B, L);
   torch::Tensor x = embeddings;
   for (size_t i = 0; i < layers->size(); ++i)

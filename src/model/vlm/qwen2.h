@@ -89,8 +89,7 @@ class Qwen2ModelImpl : public torch::nn::Module {
   // alone (HF's logits_to_keep, for the hidden states); every layer's keys and values, and the
   // cache, still cover all L rows.
   torch::Tensor forward(const torch::Tensor& embeddings, const torch::Tensor& mask = {},
-                        const torch::Tensor& positions = {}, KvCache* cache = nullptr,
-                        const torch::Tensor& rows = {});
+                        const torch::Tensor& positions = {}, KvCache* cache = nullptr, const torch::Tensor& rows = {});
 
   torch::nn::Embedding embed_tokens{nullptr};
   torch::nn::ModuleList layers{nullptr};
