@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <set>
 #include <nlohmann/json.hpp>
@@ -24,6 +25,7 @@
 #include "navsim/submission.h"
 #include "scene/dataset.h"
 #include "train/ego_mlp_agent.h"
+#include "train/job.h"
 #include "train/sgdrive_agent.h"
 
 namespace sgdrive::cli {
@@ -84,15 +86,28 @@ void score_scene(const Scene& scene, const MetricCache& cache, const Trajectory&
 // else v1.1). The agent plans once when it is not privileged; a privileged one reads each metric's
 // cache. A failing agent or scene makes the row invalid (NAVSIM's valid = False) instead of
 // stopping the whole evaluation.
+// What a rank planned for a scene, or why it could not: in a distributed evaluation, the plan
+// rank 0 scores.
+struct PlannedScene {
+  std::optional<Trajectory> trajectory;
+  std::string error;
+};
+
 std::vector<SceneRow> evaluate_scene(const Dataset& data, const std::string& token, const Agent& agent,
-                                     const std::vector<bool>& epdms, std::optional<Trajectory>& planned) {
+                                     const std::vector<bool>& epdms, std::optional<Trajectory>& planned,
+                                     const PlannedScene* given = nullptr) {
   std::vector<SceneRow> rows(epdms.size());
   for (SceneRow& row : rows) row.token = token;
   std::optional<Scene> scene;
   std::optional<Trajectory> plan;
   try {
-    scene = data.scene(token, agent.sensors());
-    if (!agent.privileged()) plan = plan_scene(agent, *scene);
+    scene = data.scene(token, given ? SensorRequest::none() : agent.sensors());
+    if (given) {
+      require(given->trajectory.has_value(), "{}", given->error);
+      plan = given->trajectory;
+    } else if (!agent.privileged()) {
+      plan = plan_scene(agent, *scene);
+    }
   } catch (const Error& e) {
     for (SceneRow& row : rows) row.error = e.what();
     return rows;
@@ -215,6 +230,57 @@ void report_unused_trajectories(const Agent& agent, const std::vector<std::strin
                                supplied->entries().size(), split);
 }
 
+// A distributed evaluation's plans (train/job.h): each rank plans a contiguous share of the scenes
+// (a log's consecutive frames stay together, so the sgdrive agent reuses their images), and rank 0
+// gathers every plan and the agent's counters, summed. Rank 0 then scores every scene as a
+// one-process run does, so its CSV is the same byte for byte. The other ranks get nothing.
+std::optional<std::vector<PlannedScene>> plans_of_every_rank(const Dataset& data, const std::vector<std::string>& tokens,
+                                                             const Agent& agent, int threads,
+                                                             std::map<std::string, double>& counters) {
+  const JobPlace job = job_place();
+  const size_t begin = tokens.size() * size_t(job.rank) / size_t(job.size);
+  const size_t end = tokens.size() * size_t(job.rank + 1) / size_t(job.size);
+  std::vector<PlannedScene> mine(end - begin);
+  spdlog::info("rank {} of {} plans scenes {}..{} of {}", job.rank, job.size, begin + 1, end, tokens.size());
+  Progress progress(fmt::format("plan {} (rank {} of {})", agent.name(), job.rank, job.size), mine.size(), "scenes");
+  parallel_for(mine.size(), resolve_threads(threads), [&](size_t i) {
+    try {
+      mine[i].trajectory = plan_scene(agent, data.scene(tokens[begin + i], agent.sensors()));
+    } catch (const Error& e) {
+      mine[i].error = e.what();
+    }
+    progress.advance();
+  });
+  progress.finish();
+  nlohmann::json payload = {{"counters", agent.counters()}, {"plans", nlohmann::json::array()}};
+  for (const PlannedScene& p : mine) {
+    nlohmann::json poses = nullptr;
+    if (p.trajectory) {
+      poses = nlohmann::json::array();
+      for (const SE2& pose : p.trajectory->poses) poses.push_back({pose.x, pose.y, pose.heading});
+    }
+    payload["plans"].push_back({{"poses", poses}, {"interval_s", p.trajectory ? p.trajectory->interval_s : 0.0},
+                                {"error", p.error}});
+  }
+  const std::vector<std::string> all = gather_on_main("evaluate-plans", payload.dump());
+  if (!job.main()) return std::nullopt;
+  std::vector<PlannedScene> plans;
+  counters.clear();
+  for (const std::string& text : all) {
+    const nlohmann::json part = nlohmann::json::parse(text);
+    for (const auto& [name, value] : part["counters"].items()) counters[name] += value.get<double>();
+    for (const nlohmann::json& p : part["plans"]) {
+      PlannedScene plan{std::nullopt, p["error"].get<std::string>()};
+      if (!p["poses"].is_null()) {
+        plan.trajectory = Trajectory{{}, p["interval_s"].get<double>()};
+        for (const nlohmann::json& pose : p["poses"]) plan.trajectory->poses.emplace_back(pose[0], pose[1], pose[2]);
+      }
+      plans.push_back(std::move(plan));
+    }
+  }
+  return plans;
+}
+
 // The CSV and the summary (printed and as JSON) of one metric's rows.
 void write_results(const EvaluateRequest& request, const std::string& metric, std::vector<SceneRow>& rows,
                    double seconds, const std::map<std::string, double>& agent_counters) {
@@ -320,17 +386,30 @@ void run_evaluate(const EvaluateRequest& request) {
   require(!tokens.empty(), "{}: split '{}' has no scenes", request.data, request.split);
   report_unused_trajectories(*agent, tokens, request.split);
 
+  // In a distributed job the ranks share out the planning of an agent that plans from its inputs;
+  // rank 0 scores. A privileged agent (human, PDM-Closed) plans with the metric cache: rank 0 alone.
+  const JobPlace job = job_place();
+  std::map<std::string, double> counters;
+  std::optional<std::vector<PlannedScene>> given;
+  if (job.size > 1 && !agent->privileged()) {
+    given = plans_of_every_rank(data, tokens, *agent, request.threads, counters);
+    if (!given) return;
+  }
+  if (!job.main()) return;
+
   std::vector<std::vector<SceneRow>> rows(request.metrics.size(), std::vector<SceneRow>(tokens.size()));
   std::vector<std::optional<Trajectory>> plans(tokens.size());
   Progress progress("evaluate " + request.agent, tokens.size(), "scenes");
   parallel_for(tokens.size(), resolve_threads(request.threads), [&](size_t i) {
-    std::vector<SceneRow> scene_rows = evaluate_scene(data, tokens[i], *agent, epdms, plans[i]);
+    std::vector<SceneRow> scene_rows =
+        evaluate_scene(data, tokens[i], *agent, epdms, plans[i], given ? &(*given)[i] : nullptr);
     for (size_t m = 0; m < scene_rows.size(); ++m) rows[m][i] = std::move(scene_rows[m]);
     progress.advance();
   });
   progress.finish();
+  if (!given) counters = agent->counters();
   for (size_t m = 0; m < rows.size(); ++m)
-    write_results(request, request.metrics[m], rows[m], progress.elapsed_seconds(), agent->counters());
+    write_results(request, request.metrics[m], rows[m], progress.elapsed_seconds(), counters);
   if (!request.submission.empty()) write_submission(request, tokens, plans);
 }
 

@@ -168,6 +168,25 @@ void ProcessGroup::barrier(std::chrono::milliseconds timeout) {
   run_collective(*this, "barrier", [&] { return backend_->group->barrier(options); });
 }
 
+std::vector<std::string> ProcessGroup::gather_on_main(const std::string& key, const std::string& payload) {
+  if (!backend_) return {payload};
+  const std::string prefix = "sgdrive/" + key + "/";
+  try {
+    backend_->store->set(prefix + std::to_string(rank()), std::vector<uint8_t>(payload.begin(), payload.end()));
+    if (!main()) return {};
+    std::vector<std::string> all;
+    for (int r = 0; r < size(); ++r) {
+      const std::vector<uint8_t> bytes = backend_->store->get(prefix + std::to_string(r));
+      all.emplace_back(bytes.begin(), bytes.end());
+      backend_->store->deleteKey(prefix + std::to_string(r));
+    }
+    return all;
+  } catch (const std::exception& e) {
+    fail("rank {} of {}: gathering '{}' failed (another rank failed, or it timed out; SGDRIVE_DIST_TIMEOUT): {}",
+         rank(), size(), key, e.what());
+  }
+}
+
 void ProcessGroup::main_first(const std::function<void()>& setup) {
   if (main()) setup();
   barrier();

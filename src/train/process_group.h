@@ -45,6 +45,9 @@ class ProcessGroup {
   std::vector<int64_t> all_gather(int64_t value);
   // Waits for every rank; `timeout` overrides the group's (e.g. while rank 0 alone builds a cache).
   void barrier(std::chrono::milliseconds timeout = std::chrono::milliseconds(0));
+  // Rank 0 receives every rank's `payload` in rank order (the other ranks get an empty list),
+  // through the job's TCPStore under `key`, which names one exchange. The wait is the group's timeout.
+  std::vector<std::string> gather_on_main(const std::string& key, const std::string& payload);
   // Runs `setup` on rank 0 and then, once rank 0 is done, on the other ranks: for the steps that
   // write a run's files where they are missing and read them otherwise, so that the others only read.
   void main_first(const std::function<void()>& setup);

@@ -7,6 +7,7 @@
 #   through a few AdamW steps); both ranks hold the same weights at the start and at the end (the
 #   trainer checks);
 # - only rank 0 writes: one log row per step;
+# - evaluation on 2 ranks writes the 1-rank CSVs byte for byte (ego-mlp, sgdrive, human);
 # - a planner run stopped after 2 steps on 2 ranks resumes on 1 rank to the 1-rank run's result;
 # - a rank killed mid-run fails the job within the collective timeout, naming the rank;
 # - a batch that does not split over the ranks, and stage 1 (one rank only, for now), are clear errors.
@@ -68,6 +69,22 @@ rft=(train rft --planner "$tmp/plan1" --data "$tmp/mini.sqlite" --threads 1)
 SGDRIVE_QUIET=1 "$sgdrive" "${rft[@]}" --out "$tmp/rft1" >/dev/null
 SGDRIVE_QUIET=1 launch "${rft[@]}" --out "$tmp/rft2" >/dev/null 2>"$tmp/rft2.log" || { cat "$tmp/rft2.log"; exit 1; }
 compare "$tmp/rft1" "$tmp/rft2"
+
+# Evaluation: the ranks share out the planning, rank 0 scores; the CSV is the 1-rank one, byte for byte.
+for agent in "ego_mlp --checkpoint $tmp/ego1" "sgdrive --checkpoint $tmp/plan1"; do
+  name=${agent%% *}
+  evaluate=(evaluate --data "$tmp/mini.sqlite" --split train --agent $agent --metric pdms,epdms --threads 1)
+  SGDRIVE_QUIET=1 "$sgdrive" "${evaluate[@]}" --out "$tmp/$name-1.csv" >/dev/null
+  SGDRIVE_QUIET=1 launch "${evaluate[@]}" --out "$tmp/$name-2.csv" >/dev/null 2>"$tmp/eval2.log" ||
+    { cat "$tmp/eval2.log"; exit 1; }
+  grep -q "rank 1 of 2 plans scenes 4..6 of 6" "$tmp/eval2.log" || { cat "$tmp/eval2.log"; exit 1; }
+  for metric in pdms epdms; do cmp "$tmp/$name-1-$metric.csv" "$tmp/$name-2-$metric.csv"; done
+  [ "$(wc -l <"$tmp/$name-1-pdms.csv")" -eq 7 ]  # the 6 train scenes, shared out 3 + 3
+done
+# The human (privileged: it plans with the metric cache) is scored by rank 0 alone.
+SGDRIVE_QUIET=1 "$sgdrive" evaluate --data "$tmp/mini.sqlite" --split train --agent human --out "$tmp/human-1.csv" >/dev/null
+SGDRIVE_QUIET=1 launch evaluate --data "$tmp/mini.sqlite" --split train --agent human --out "$tmp/human-2.csv" >/dev/null 2>&1
+cmp "$tmp/human-1.csv" "$tmp/human-2.csv"
 
 # A batch of 3 does not split over 2 ranks (expect_error records a failure in $status).
 set +e

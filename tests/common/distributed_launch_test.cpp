@@ -111,10 +111,10 @@ TEST(Launcher, AFailedRankStopsTheOthersAndIsNamed) {
   LaunchOptions o;
   o.nproc = 2;
   o.grace_s = 1;
-  // Rank 1 fails at once; rank 0 would run for a minute and ignores SIGTERM, so SIGKILL ends it.
+  // Rank 1 fails at once; rank 0 would run for a minute and ignores SIGTERM (an ignored signal stays
+  // ignored across exec), so SIGKILL ends it.
   const auto start = std::chrono::steady_clock::now();
-  const LaunchResult r =
-      launch_ranks(o, {"/bin/sh", "-c", "if [ $RANK = 1 ]; then exit 3; fi; trap '' TERM; sleep 60 & wait; sleep 60"});
+  const LaunchResult r = launch_ranks(o, {"/bin/sh", "-c", "if [ $RANK = 1 ]; then exit 3; fi; trap '' TERM; exec sleep 60"});
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   EXPECT_EQ(r.exit_code, 3);
   EXPECT_NE(r.failure.find("rank 1"), std::string::npos) << r.failure;
