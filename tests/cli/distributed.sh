@@ -7,6 +7,7 @@
 #   through a few AdamW steps); both ranks hold the same weights at the start and at the end (the
 #   trainer checks);
 # - only rank 0 writes: one log row per step;
+# - the stage-2 query caches computed by 2 ranks are the 1-rank files byte for byte;
 # - evaluation on 2 ranks writes the 1-rank CSVs byte for byte (ego-mlp, sgdrive, human);
 # - a planner run stopped after 2 steps on 2 ranks resumes on 1 rank to the 1-rank run's result;
 # - a rank killed mid-run fails the job within the collective timeout, naming the rank;
@@ -56,6 +57,12 @@ planner=(train planner --world "$tmp/world" --data "$tmp/mini.sqlite" --config "
 SGDRIVE_QUIET=1 "$sgdrive" "${planner[@]}" --out "$tmp/plan1" >/dev/null
 SGDRIVE_QUIET=1 launch "${planner[@]}" --out "$tmp/plan2" >/dev/null 2>"$tmp/plan2.log" || { cat "$tmp/plan2.log"; exit 1; }
 compare "$tmp/plan1" "$tmp/plan2"
+# Each rank cached a share of the scenes; rank 0 merged them into the very files one process writes.
+grep -q "rank 1 of 2 caches scenes 4..6 of the 6 to cache" "$tmp/plan2.log" || { cat "$tmp/plan2.log"; exit 1; }
+for split in train test; do
+  diff <(ls "$tmp/plan1/cache-$split") <(ls "$tmp/plan2/cache-$split")
+  for f in "$tmp/plan1/cache-$split"/*; do cmp "$f" "$tmp/plan2/cache-$split/$(basename "$f")"; done
+done
 # Stopped after 2 steps on 2 ranks, resumed on 1.
 SGDRIVE_QUIET=1 launch "${planner[@]}" --out "$tmp/plan21" --stop-after 2 >/dev/null 2>"$tmp/plan21.log" ||
   { cat "$tmp/plan21.log"; exit 1; }
