@@ -5,6 +5,7 @@
 #include "cli/commands.h"
 #include "common/progress.h"
 #include "train/ego_mlp_agent.h"
+#include "train/job.h"
 #include "train/rft_run.h"
 #include "train/sgdrive_agent.h"
 #include "train/world_train.h"
@@ -14,6 +15,7 @@ namespace {
 
 void run_train_ego_mlp(const EgoMlpTrainOptions& options) {
   const EgoMlpTrainReport r = train_ego_mlp(options);
+  if (!job_place().main()) return;  // in a distributed job rank 0 reports for all
   if (r.steps == r.start_step) {
     fmt::print("{}: already complete at step {} ({})\n", options.out, r.steps, r.checkpoint);
     return;
@@ -99,6 +101,7 @@ void add_train_world(CLI::App& train) {
 
 void run_train_planner(const SGDrivePlannerOptions& options) {
   const SGDrivePlannerReport r = train_sgdrive_planner(options);
+  if (!job_place().main()) return;  // in a distributed job rank 0 reports for all
   for (const auto& [split, c] : {std::pair{options.split, r.train_cache}, {options.eval_split, r.eval_cache}})
     if (c.scenes > 0)
       fmt::print("cache {}: {} scenes ({} computed now, {})\n", split, c.scenes, c.computed, format_duration(c.seconds));
@@ -134,6 +137,7 @@ void add_train_planner(CLI::App& train) {
 
 void run_train_rft(const RftOptions& options) {
   const RftReport r = train_rft(options);
+  if (!job_place().main()) return;  // in a distributed job rank 0 reports for all
   fmt::print("metric caches of {} {} scenes in {}\n", r.scenes, options.split, format_duration(r.cache_seconds));
   if (r.steps > r.start_step)
     fmt::print("RL steps {}..{} of {} in {} ({:.1f} ms/step); rollout PDMS {:.4f} at the first step, {:.4f} at the last\n",
