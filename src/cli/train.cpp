@@ -54,6 +54,7 @@ void print_stage(const char* name, const StageReport& r) {
 
 void run_train_world(const WorldTrainOptions& options) {
   const WorldTrainReport r = train_world(options);
+  if (!job_place().main()) return;  // in a distributed job rank 0 reports for all
   fmt::print("stage 1 on {} scenes (samples built in {})\n", r.samples, format_duration(r.load_seconds));
   print_stage("vision pretraining", r.vision);
   for (const auto& [key, value] : r.vision_evaluation) fmt::print("  vision {:<21} {:.4f}\n", key, value);

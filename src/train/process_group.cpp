@@ -142,23 +142,29 @@ ProcessGroup::Traffic ProcessGroup::average_gradients(const std::vector<torch::T
   return traffic;
 }
 
-std::vector<double> ProcessGroup::mean(const std::vector<double>& values) {
+std::vector<double> ProcessGroup::sum(const std::vector<double>& values) {
   if (!backend_ || values.empty()) return values;
   std::vector<torch::Tensor> t = {torch::tensor(values, torch::kDouble)};
-  run_collective(*this, "all-reduce of the logged values", [&] { return backend_->group->allreduce(t); });
-  t[0].div_(size());
+  run_collective(*this, "all-reduce of a sum", [&] { return backend_->group->allreduce(t); });
   return std::vector<double>(t[0].data_ptr<double>(), t[0].data_ptr<double>() + values.size());
 }
 
-std::vector<int64_t> ProcessGroup::all_gather(int64_t value) {
-  if (!backend_) return {value};
-  std::vector<torch::Tensor> input = {torch::tensor({value}, torch::kLong)};
+std::vector<double> ProcessGroup::mean(const std::vector<double>& values) {
+  std::vector<double> out = sum(values);
+  for (double& v : out) v /= size();
+  return out;
+}
+
+std::vector<std::vector<int64_t>> ProcessGroup::all_gather(const std::vector<int64_t>& values) {
+  if (!backend_) return {values};
+  const int64_t n = int64_t(values.size());
+  std::vector<torch::Tensor> input = {torch::tensor(values, torch::kLong)};
   std::vector<std::vector<torch::Tensor>> output(1);
-  for (int r = 0; r < size(); ++r) output[0].push_back(torch::zeros({1}, torch::kLong));
+  for (int r = 0; r < size(); ++r) output[0].push_back(torch::zeros({n}, torch::kLong));
   run_collective(*this, "all-gather", [&] { return backend_->group->allgather(output, input); });
-  std::vector<int64_t> values;
-  for (const torch::Tensor& t : output[0]) values.push_back(t.item<int64_t>());
-  return values;
+  std::vector<std::vector<int64_t>> all;
+  for (const torch::Tensor& t : output[0]) all.emplace_back(t.data_ptr<int64_t>(), t.data_ptr<int64_t>() + n);
+  return all;
 }
 
 void ProcessGroup::barrier(std::chrono::milliseconds timeout) {
@@ -195,7 +201,7 @@ void ProcessGroup::main_first(const std::function<void()>& setup) {
 
 void ProcessGroup::require_same_weights(torch::nn::Module& model, const std::string& what) {
   if (!backend_) return;
-  const std::vector<int64_t> sums = all_gather(weights_checksum(model));
+  const std::vector<std::vector<int64_t>> sums = all_gather({weights_checksum(model)});
   std::vector<int> differ;
   for (int r = 1; r < size(); ++r)
     if (sums[size_t(r)] != sums[0]) differ.push_back(r);
@@ -203,14 +209,6 @@ void ProcessGroup::require_same_weights(torch::nn::Module& model, const std::str
           "{}: rank(s) {} start from other weights than rank 0 (checksums of every parameter and buffer "
           "differ): every rank must build or load the same model",
           what, fmt::join(differ, ", "));
-}
-
-void require_one_rank(const std::string& what) {
-  const ProcessGroup& group = ProcessGroup::world();
-  require(group.size() == 1,
-          "{}: runs on one rank only, for now (this job has {}): its random draws are not yet "
-          "shared out over ranks; run it without torchrun / sgdrive launch",
-          what, group.size());
 }
 
 RowRange rank_rows(const ProcessGroup& group, int64_t batch, const std::string& what) {

@@ -39,10 +39,11 @@ class ProcessGroup {
     int64_t bytes = 0;
   };
   Traffic average_gradients(const std::vector<torch::Tensor>& params);
-  // The mean over ranks of each value (the logged losses).
+  // The sum over ranks of each value, and the mean (the logged losses).
+  std::vector<double> sum(const std::vector<double>& values);
   std::vector<double> mean(const std::vector<double>& values);
-  // Every rank's value, in rank order.
-  std::vector<int64_t> all_gather(int64_t value);
+  // Every rank's values (the same count on each), in rank order.
+  std::vector<std::vector<int64_t>> all_gather(const std::vector<int64_t>& values);
   // Waits for every rank; `timeout` overrides the group's (e.g. while rank 0 alone builds a cache).
   void barrier(std::chrono::milliseconds timeout = std::chrono::milliseconds(0));
   // Rank 0 receives every rank's `payload` in rank order (the other ranks get an empty list),
@@ -59,10 +60,6 @@ class ProcessGroup {
   RankEnvironment env_;
   std::shared_ptr<Backend> backend_;  // null for a group of one
 };
-
-// Error in a distributed job: for the stage whose losses are not yet shared out over ranks
-// (stage 1 and its vision pretraining: batch-level normalisers and voxel draws), which runs on one rank.
-void require_one_rank(const std::string& what);
 
 // The rows [begin, end) of a batch of `batch` rows this rank computes: contiguous, equal shares.
 // A batch that does not divide evenly among the ranks is an Error naming `what`.

@@ -52,6 +52,19 @@ std::vector<world_model::WorldExample> stage_examples(const std::vector<WorldSam
   return examples;
 }
 
+// This rank's part of each micro-batch in the stage-1 losses (model/world/loss_share.h).
+world_model::LossShare loss_share() {
+  ProcessGroup& group = ProcessGroup::world();
+  world_model::LossShare share;
+  share.rank = group.rank();
+  share.ranks = group.size();
+  if (group.size() > 1) {
+    share.sum_over_ranks = [&group](const std::vector<double>& v) { return group.sum(v); };
+    share.gather = [&group](const std::vector<int64_t>& v) { return group.all_gather(v); };
+  }
+  return share;
+}
+
 StageReport train_stage(const std::string& name, const TrainConfig& train, SGDrive& model,
                         const std::vector<world_model::WorldExample>& examples,
                         const world_model::BatchFormat& format, bool world, const WorldTrainOptions& options,
@@ -60,11 +73,12 @@ StageReport train_stage(const std::string& name, const TrainConfig& train, SGDri
   const bool resume = has_checkpoint(dir.string());
   // The generator torch's checkpoint state holds, so a resumed run draws the same BCE subsets.
   torch::Generator generator = at::detail::getDefaultCPUGenerator();
+  const world_model::LossShare share = loss_share();
   const BatchLoss loss = [&](const MicroBatch& micro) {
     std::vector<const world_model::WorldExample*> batch;
     for (int64_t i : micro.local()) batch.push_back(&examples[size_t(i)]);
     const world_model::WorldBatch b = world_model::make_world_batch(batch, format, world);
-    const world_model::Stage1Loss l = world_model::stage1_loss(*model, b, model->forward(b), generator, world);
+    const world_model::Stage1Loss l = world_model::stage1_loss(*model, b, model->forward(b), generator, world, share);
     LossTerms terms{l.total, {}};
     if (l.text.defined()) terms.terms["text"] = l.text;
     const world_model::WorldLoss& w = l.world;
@@ -139,6 +153,7 @@ StageReport pretrain_vision(const VisionPretrainingConfig& config, SGDrive& mode
                             std::map<std::string, double>& evaluation) {
   const fs::path dir = fs::path(options.out) / "vision";
   VisionPretrainer pretrainer(model);
+  const world_model::LossShare share = loss_share();
   const BatchLoss loss = [&](const MicroBatch& micro) {
     const std::vector<int64_t> indices = micro.local();
     std::vector<torch::Tensor> labels, centres;
@@ -149,13 +164,13 @@ StageReport pretrain_vision(const VisionPretrainingConfig& config, SGDrive& mode
     }
     const world_model::ImageObjectLoss l =
         world_model::image_object_loss(predict_image_objects(pretrainer, examples, indices, tiling),
-                                       torch::stack(labels), torch::stack(centres), config.no_object_weight);
+                                       torch::stack(labels), torch::stack(centres), config.no_object_weight, share);
     return LossTerms{l.total, {{"ce", l.ce}, {"l1", l.l1}}};
   };
   const TrainRun run{dir.string(), config_json, has_checkpoint(dir.string()), "train world vision",
                      options.stop_after};
   const TrainSummary s = train_model(config.train, pretrainer, int64_t(examples.size()), loss, run);
-  if (eval_examples && s.steps == s.total_steps) {
+  if (eval_examples && s.steps == s.total_steps && ProcessGroup::world().main()) {
     pretrainer.eval();
     evaluation = evaluate_image_objects(pretrainer, *eval_examples, tiling, config.train.batch_size);
     pretrainer.train();
@@ -390,7 +405,9 @@ std::string with_pretrained_model(const std::string& config_json, const std::str
 }
 
 WorldTrainReport train_world(const WorldTrainOptions& options) {
-  require_one_rank("train world (stage 1)");
+  // In a distributed job every rank trains; rank 0 alone writes the run's files and, after stage
+  // 1b, calibrates the detection thresholds and scores the test split.
+  ProcessGroup& group = ProcessGroup::world();
   // The configuration: on resume the run's own (a different --config is an error), else --config.
   const std::string run_config_path = (fs::path(options.out) / "config.json").string();
   std::string where = run_config_path, config_json;
@@ -405,8 +422,11 @@ WorldTrainReport train_world(const WorldTrainOptions& options) {
   const WorldRunConfig config = parse_world_run_config(config_json, where);
   require(options.model.empty() || config.init_weights == fs::absolute(options.model).lexically_normal().string(),
           "{}: the run started from '{}', not --model '{}'", run_config_path, config.init_weights, options.model);
-  fs::create_directories(options.out);
-  if (!fs::exists(run_config_path)) write_file_atomic(run_config_path, config_json);
+  group.barrier();  // every rank has looked for the run's config before rank 0 writes it
+  if (group.main()) {
+    fs::create_directories(options.out);
+    if (!fs::exists(run_config_path)) write_file_atomic(run_config_path, config_json);
+  }
 
   use_one_intra_op_thread();
   WorldTrainReport report;
@@ -425,13 +445,15 @@ WorldTrainReport train_world(const WorldTrainOptions& options) {
   SGDrive model = make_sgdrive(config, &init);
   if (!config.init_weights.empty()) {
     const std::string path = (fs::path(options.out) / "init_weights.json").string();
-    if (!fs::exists(path)) write_init_report(path, config.init_weights, init, model);
+    if (group.main() && !fs::exists(path)) write_init_report(path, config.init_weights, init, model);
   }
   // Stage 1a, unless skipped; stage 1b starts from its final weights (or resumes its own run).
   const bool resume_1b = has_checkpoint((fs::path(options.out) / "stage1b").string());
   const bool resume_1a = has_checkpoint((fs::path(options.out) / "stage1a").string());
   if (config.vision_pretraining.enabled && !resume_1a && !resume_1b) {
-    const Dataset vision_data(vision_data_path(config.vision_pretraining, options));
+    std::string vision_path;  // a world generated into the run: by rank 0, then read by every rank
+    group.main_first([&] { vision_path = vision_data_path(config.vision_pretraining, options); });
+    const Dataset vision_data(vision_path);
     const std::vector<ImageObjectExample> images =
         load_image_object_examples(vision_data, options.split, config, options.threads, options.max_samples);
     std::vector<ImageObjectExample> eval_images;
@@ -453,7 +475,7 @@ WorldTrainReport train_world(const WorldTrainOptions& options) {
                                options, config_json);
   report.checkpoint = latest_checkpoint((fs::path(options.out) / "stage1b").string());
   report.complete = report.stage1b.steps == report.stage1b.total_steps;
-  if (!report.complete) return report;
+  if (!report.complete || !group.main()) return report;
   model->eval();
   const DetectionThresholds thresholds = calibrate_on_train(model, samples, format, config.stage1b.batch_size);
   write_file_atomic((fs::path(options.out) / kThresholdsFile).string(), thresholds_json(thresholds).dump(2) + "\n");

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Distributed training on c10d (TCPStore rendezvous, Gloo over loopback), two ranks started by
 # `sgdrive launch`:
-# - ego-mlp, the stage-2 planner and stage 3 on 2 ranks equal the 1-rank run of the same global batch: every
+# - ego-mlp, stage 1 (vision pretraining, 1a, 1b), the stage-2 planner and stage 3 on 2 ranks equal the 1-rank run of the same global batch: every
 #   logged loss to 1e-5 and the weights of the last checkpoint as compare_runs.py says (float32
 #   sums taken in another order — each rank's mean over half the batch, then the mean of the two —
 #   through a few AdamW steps); both ranks hold the same weights at the start and at the end (the
@@ -11,7 +11,7 @@
 # - evaluation on 2 ranks writes the 1-rank CSVs byte for byte (ego-mlp, sgdrive, human);
 # - a planner run stopped after 2 steps on 2 ranks resumes on 1 rank to the 1-rank run's result;
 # - a rank killed mid-run fails the job within the collective timeout, naming the rank;
-# - a batch that does not split over the ranks, and stage 1 (one rank only, for now), are clear errors.
+# - a batch that does not split over the ranks is a clear error.
 set -eu
 sgdrive=$1
 here=$(dirname "$0")
@@ -47,8 +47,17 @@ compare "$tmp/ego1" "$tmp/ego_by_hand"
 
 # Stage 2 on a short stage-1 run: the planner's diffusion loss draws t and ε for the whole batch.
 write_short_run_config "$tmp/run.json"
-SGDRIVE_QUIET=1 "$sgdrive" train world --data "$tmp/mini.sqlite" --config "$tmp/run.json" --out "$tmp/world" \
-  --threads 2 >/dev/null
+world=(train world --data "$tmp/mini.sqlite" --config "$tmp/run.json" --threads 1)
+SGDRIVE_QUIET=1 "$sgdrive" "${world[@]}" --out "$tmp/world" >/dev/null
+# Stage 1 on 2 ranks (vision pretraining, 1a, 1b): the losses normalise over the whole batch and
+# draw the BCE voxels over the whole batch's, so every stage equals the 1-rank one.
+SGDRIVE_QUIET=1 launch "${world[@]}" --out "$tmp/world2" >/dev/null 2>"$tmp/world2.log" || { cat "$tmp/world2.log"; exit 1; }
+# Weights: the tower trains 2 steps at lr 2e-3 (vision), the rest 1 + 2 steps at 1e-3 after it,
+# with gradients clipped from norms of 200-400 to 1, so a few more elements sit near AdamW's eps.
+for stage in vision stage1a stage1b; do
+  /usr/bin/python3 "$here/compare_runs.py" "$tmp/world/$stage" "$tmp/world2/$stage" 1e-5 4e-3 1e-3
+done
+cmp "$tmp/world/detection_thresholds.json" "$tmp/world2/detection_thresholds.json"
 cat > "$tmp/stage2.json" <<'JSON'
 {"planner_preset": "tiny", "planner": {"init_mode": "learned_prior"},
  "train": {"steps": 4, "batch_size": 4, "lr": 0.001, "warmup_steps": 1, "log_interval": 1}}
@@ -99,10 +108,6 @@ sed 's/"batch_size": 8/"batch_size": 3/' "$tmp/ego.json" > "$tmp/ego3.json"
 port=$((port + 1))
 expect_error "does not split evenly over 2 ranks" "$sgdrive" launch --nproc 2 --master-port "$port" -- \
   train ego-mlp --data "$tmp/mini.sqlite" --config "$tmp/ego3.json" --threads 1 --out "$tmp/ego3"
-# Stage 1 runs on one rank for now, and says so.
-port=$((port + 1))
-expect_error "runs on one rank only" "$sgdrive" launch --nproc 2 --master-port "$port" -- \
-  train world --data "$tmp/mini.sqlite" --config "$tmp/run.json" --out "$tmp/world2" --threads 1
 
 set -e
 

@@ -99,7 +99,8 @@ std::vector<std::pair<int, int>> match_agents(const torch::Tensor& logits, const
                                static_cast<int>(n));
 }
 
-AgentLoss agent_loss(const AgentPrediction& p, const std::vector<AgentTruth>& truths, const AgentLossConfig& c) {
+AgentLoss agent_loss(const AgentPrediction& p, const std::vector<AgentTruth>& truths, const AgentLossConfig& c,
+                     const LossShare& share) {
   const int64_t B = p.logits.size(0), Q = p.logits.size(1);
   require(static_cast<int64_t>(truths.size()) == B, "agent loss: {} ground-truth sets for a batch of {}", truths.size(), B);
   const torch::Device device = p.logits.device();
@@ -122,11 +123,12 @@ AgentLoss agent_loss(const AgentPrediction& p, const std::vector<AgentTruth>& tr
   }
   AgentLoss loss;
   const torch::Tensor class_weights = torch::tensor({1.0, 1.0, 1.0, c.no_object_weight}, p.logits.options());
-  loss.ce = F::cross_entropy(p.logits.reshape({B * Q, kAgentClasses}), classes.view({-1}).to(device),
-                             F::CrossEntropyFuncOptions().weight(class_weights));
-  const double normaliser = static_cast<double>(std::max<int64_t>(total_truths, 1));
-  loss.l1 = matched_pred.empty() ? torch::zeros({}, p.boxes.options())
-                                 : (torch::cat(matched_pred) - torch::cat(matched_truth)).abs().sum() / normaliser;
+  loss.ce = shared_cross_entropy(p.logits.reshape({B * Q, kAgentClasses}), classes.view({-1}).to(device), class_weights,
+                                 share);
+  const double normaliser = std::max(share.whole(double(total_truths)), 1.0);
+  loss.l1 = matched_pred.empty()
+                ? torch::zeros({}, p.boxes.options())
+                : share.divide((torch::cat(matched_pred) - torch::cat(matched_truth)).abs().sum(), normaliser);
   loss.total = loss.ce + loss.l1;
   return loss;
 }

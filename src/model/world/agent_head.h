@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "features/agent_targets.h"
+#include "model/world/loss_share.h"
 #include "model/world/world_model_config.h"
 
 namespace sgdrive::world_model {
@@ -59,8 +60,8 @@ struct AgentLoss {
 // §6.2 loss over a batch (one AgentTruth per sample). CE over all B·Q predictions with class
 // weights [1, 1, 1, no_object_weight], as a weighted mean: matched predictions take their truth's
 // class, the rest no-object. L1: the sum over matched pairs of |Δ| over all 7 dimensions (no angle
-// wrapping), divided by the batch's number of truths clamped to ≥ 1.
+// wrapping), divided by the batch's number of truths clamped to ≥ 1. `share`: loss_share.h.
 AgentLoss agent_loss(const AgentPrediction& prediction, const std::vector<AgentTruth>& truths,
-                     const AgentLossConfig& config);
+                     const AgentLossConfig& config, const LossShare& share = {});
 
 }  // namespace sgdrive::world_model

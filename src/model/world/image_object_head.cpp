@@ -15,19 +15,17 @@ ImageObjectPrediction ImageObjectHeadImpl::forward(const torch::Tensor& tokens) 
 }
 
 ImageObjectLoss image_object_loss(const ImageObjectPrediction& p, const torch::Tensor& labels,
-                                  const torch::Tensor& centres, double no_object_weight) {
+                                  const torch::Tensor& centres, double no_object_weight, const LossShare& share) {
   require(p.logits.dim() == 3 && labels.sizes() == p.logits.sizes().slice(0, 2) &&
               centres.sizes() == p.centres.sizes(),
           "image object loss: labels must be [N, T] and centres [N, T, 2] like the prediction");
   torch::Tensor weight = torch::ones({kAgentNoObject + 1}, p.logits.options());
   weight[kAgentNoObject] = no_object_weight;
   ImageObjectLoss loss;
-  loss.ce = torch::nn::functional::cross_entropy(
-      p.logits.reshape({-1, kAgentNoObject + 1}), labels.reshape({-1}),
-      torch::nn::functional::CrossEntropyFuncOptions().weight(weight));
+  loss.ce = shared_cross_entropy(p.logits.reshape({-1, kAgentNoObject + 1}), labels.reshape({-1}), weight, share);
   const torch::Tensor object = (labels != kAgentNoObject).unsqueeze(-1).to(p.centres.dtype());
   const torch::Tensor error = (p.centres - centres).abs() * object / ImageObjectHeadImpl::kCentreScaleM;
-  loss.l1 = error.sum() / object.sum().clamp_min(1);
+  loss.l1 = share.divide(error.sum(), std::max(share.whole(object.sum().item<double>()), 1.0));
   loss.total = loss.ce + loss.l1;
   return loss;
 }

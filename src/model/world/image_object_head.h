@@ -6,6 +6,8 @@
 
 #include <torch/torch.h>
 
+#include "model/world/loss_share.h"
+
 namespace sgdrive::world_model {
 
 struct ImageObjectPrediction {
@@ -31,8 +33,8 @@ struct ImageObjectLoss {
 // labels int64 [N, T] in {0, 1, 2, 3 = no object}, centres [N, T, 2] metres. CE over every cell
 // with class weights [1, 1, 1, no_object_weight] as a weighted mean (few cells hold an agent);
 // L1 of the centres in units of kCentreScaleM, summed over x, y and averaged over the object
-// cells (0 when there are none).
+// cells (0 when there are none). `share`: loss_share.h.
 ImageObjectLoss image_object_loss(const ImageObjectPrediction& prediction, const torch::Tensor& labels,
-                                  const torch::Tensor& centres, double no_object_weight);
+                                  const torch::Tensor& centres, double no_object_weight, const LossShare& share = {});
 
 }  // namespace sgdrive::world_model

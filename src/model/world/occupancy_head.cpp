@@ -132,7 +132,7 @@ void set_voxel_prior(OccupancyDecoderImpl& decoder, const torch::Tensor& occupie
 double occupied_threshold(const OccupancyLossConfig& c) { return c.occupied_weight / (c.occupied_weight + c.free_weight); }
 
 OccupancyLoss occupancy_loss(const torch::Tensor& logits, const torch::Tensor& target, const OccupancyLossConfig& c,
-                             torch::Generator& generator) {
+                             torch::Generator& generator, const LossShare& share) {
   require(logits.dim() == 5 && logits.size(1) == 2 && target.dim() == 4 && target.size(0) == logits.size(0) &&
               target.size(1) == logits.size(2) && target.size(2) == logits.size(3) && target.size(3) == logits.size(4),
           "occupancy loss: logits must be [B, 2, X, Y, Z] and target [B, X, Y, Z]");
@@ -141,19 +141,29 @@ OccupancyLoss occupancy_loss(const torch::Tensor& logits, const torch::Tensor& t
   const torch::Tensor labels = labels_cpu.to(logits.device());
   OccupancyLoss loss;
   const torch::Tensor class_weights = torch::tensor({c.free_weight, c.occupied_weight}, logits.options());
-  loss.ce = F::cross_entropy(logits, labels.view(target.sizes()), F::CrossEntropyFuncOptions().weight(class_weights));
+  const torch::Tensor rows = logits.permute({0, 2, 3, 4, 1}).reshape({-1, 2});  // one per voxel, as labels
+  loss.ce = shared_cross_entropy(rows, labels, class_weights, share);
 
+  // The BCE subset is drawn over the whole batch's free voxels, in rank order; each rank keeps its own.
   const torch::Tensor occupied = (labels_cpu == 1).nonzero().view({-1}), free = (labels_cpu == 0).nonzero().view({-1});
-  if (occupied.size(0) == 0) {
+  int64_t all_occupied = 0, all_free = 0, free_before = 0;
+  const std::vector<std::vector<int64_t>> counts = share.every_rank({occupied.size(0), free.size(0)});
+  for (size_t r = 0; r < counts.size(); ++r) {
+    all_occupied += counts[r][0];
+    all_free += counts[r][1];
+    if (int(r) < share.rank) free_before += counts[r][1];
+  }
+  if (all_occupied == 0) {
     loss.bce = torch::zeros({}, logits.options());  // §6.1 guard: an empty BCE would be NaN
   } else {
-    const int64_t picked = std::min(static_cast<int64_t>(std::floor(c.free_per_occupied * occupied.size(0))),
-                                    free.size(0));
-    const torch::Tensor order = torch::randperm(free.size(0), generator, torch::kLong);
-    const torch::Tensor voxels = torch::cat({occupied, free.index_select(0, order.narrow(0, 0, picked))}).to(logits.device());
-    const torch::Tensor selected = logits.permute({0, 2, 3, 4, 1}).reshape({-1, 2}).index_select(0, voxels);
+    const int64_t picked = std::min(static_cast<int64_t>(std::floor(c.free_per_occupied * all_occupied)), all_free);
+    const torch::Tensor drawn = torch::randperm(all_free, generator, torch::kLong).narrow(0, 0, picked);
+    const torch::Tensor mine = drawn.masked_select((drawn >= free_before) & (drawn < free_before + free.size(0)));
+    const torch::Tensor voxels = torch::cat({occupied, free.index_select(0, mine - free_before)}).to(logits.device());
     const torch::Tensor one_hot = F::one_hot(labels.index_select(0, voxels), 2).to(logits.scalar_type());
-    loss.bce = F::binary_cross_entropy_with_logits(selected, one_hot);
+    const torch::Tensor bce = F::binary_cross_entropy_with_logits(
+        rows.index_select(0, voxels), one_hot, F::BinaryCrossEntropyWithLogitsFuncOptions().reduction(torch::kSum));
+    loss.bce = share.divide(bce, 2.0 * double(all_occupied + picked));  // the mean over both logits
   }
   loss.total = loss.ce + loss.bce;
   return loss;

@@ -5,6 +5,7 @@
 
 #include <torch/torch.h>
 
+#include "model/world/loss_share.h"
 #include "model/world/world_model_config.h"
 
 namespace sgdrive::world_model {
@@ -80,8 +81,10 @@ double occupied_threshold(const OccupancyLossConfig& config);
 // L_CE: cross-entropy over every voxel with class weights [free_weight, occupied_weight], as a
 // weighted mean. L_BCE: every occupied voxel of the batch plus a uniformly random subset of
 // min(free_per_occupied · #occupied, #free) free voxels, drawn with `generator` (a CPU generator);
-// BCE-with-logits of both logits against the one-hot target, averaged.
+// BCE-with-logits of both logits against the one-hot target, averaged. `share`: this rank's rows
+// of a distributed micro-batch (loss_share.h); the free voxels are drawn over the whole batch's.
 OccupancyLoss occupancy_loss(const torch::Tensor& logits, const torch::Tensor& target,
-                             const OccupancyLossConfig& config, torch::Generator& generator);
+                             const OccupancyLossConfig& config, torch::Generator& generator,
+                             const LossShare& share = {});
 
 }  // namespace sgdrive::world_model

@@ -134,24 +134,26 @@ std::vector<int64_t> generate_answer(SGDriveImpl& model, const WorldBatch& promp
   return model.vlm->decode(out.hidden, cache, options).tokens;
 }
 
-torch::Tensor text_loss(vlm::InternVLImpl& vlm, const torch::Tensor& hidden, const torch::Tensor& labels) {
+torch::Tensor text_loss(vlm::InternVLImpl& vlm, const torch::Tensor& hidden, const torch::Tensor& labels,
+                        const LossShare& share) {
   const torch::Tensor where = labels.ne(kIgnoreLabel).flatten().nonzero().squeeze(1);
   const torch::Tensor rows = hidden.reshape({-1, hidden.size(2)}).index_select(0, where);
   const torch::Tensor targets = labels.flatten().index_select(0, where);
-  return torch::nn::functional::cross_entropy(vlm.logits(rows).to(torch::kFloat32), targets);
+  return shared_cross_entropy(vlm.logits(rows).to(torch::kFloat32), targets, torch::Tensor(), share);
 }
 
 Stage1Loss stage1_loss(SGDriveImpl& model, const WorldBatch& batch, const SGDriveOutput& output,
-                       torch::Generator& generator, bool world) {
+                       torch::Generator& generator, bool world, const LossShare& share) {
   Stage1Loss loss;
   std::vector<torch::Tensor> terms;
-  if (batch.labels.ne(kIgnoreLabel).any().item<bool>()) {
-    loss.text = text_loss(*model.vlm, output.hidden, batch.labels);
+  // Whether the whole batch has a labelled token: every rank then takes part in the text loss.
+  if (share.whole(batch.labels.ne(kIgnoreLabel).sum().item<double>()) > 0) {
+    loss.text = text_loss(*model.vlm, output.hidden, batch.labels, share);
     terms.push_back(model.config().loss_weights.text * loss.text);
   }
   if (world) {
     require(batch.queries.world_tokens() > 0, "stage-1 loss: the world terms need a batch with query blocks");
-    loss.world = model.heads->loss(model.heads->forward(output.states), batch.targets, generator);
+    loss.world = model.heads->loss(model.heads->forward(output.states), batch.targets, generator, share);
     terms.push_back(loss.world.total);
   }
   require(!terms.empty(), "stage-1 loss: the batch has no labelled token and no world terms were asked for");

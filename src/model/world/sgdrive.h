@@ -11,6 +11,7 @@
 
 #include "model/vlm/internvl.h"
 #include "model/world/image_object_head.h"
+#include "model/world/loss_share.h"
 #include "model/world/world_batch.h"
 #include "model/world/world_heads.h"
 #include "model/world/world_queries.h"
@@ -78,8 +79,10 @@ std::vector<int64_t> generate_answer(SGDriveImpl& model, const WorldBatch& promp
                                      const vlm::TokenChooser& choose = nullptr);
 
 // §7 L_text: next-token cross-entropy at the positions whose label is not kIgnoreLabel, averaged
-// over them. hidden [B, L, d], labels [B, L]; the LM head runs on the labelled rows only.
-torch::Tensor text_loss(vlm::InternVLImpl& vlm, const torch::Tensor& hidden, const torch::Tensor& labels);
+// over them (the whole batch's, with `share`: loss_share.h). hidden [B, L, d], labels [B, L]; the
+// LM head runs on the labelled rows only.
+torch::Tensor text_loss(vlm::InternVLImpl& vlm, const torch::Tensor& hidden, const torch::Tensor& labels,
+                        const LossShare& share = {});
 
 struct Stage1Loss {
   torch::Tensor text;   // undefined when the batch has no labelled token
@@ -88,8 +91,8 @@ struct Stage1Loss {
 };
 
 // The stage-1 objective of one batch: the text loss (stage 1a and 1b) plus, with `world`, the heads'
-// losses against batch.targets (stage 1b).
+// losses against batch.targets (stage 1b). `share`: this rank's rows of a distributed micro-batch.
 Stage1Loss stage1_loss(SGDriveImpl& model, const WorldBatch& batch, const SGDriveOutput& output,
-                       torch::Generator& generator, bool world);
+                       torch::Generator& generator, bool world, const LossShare& share = {});
 
 }  // namespace sgdrive::world_model

@@ -35,24 +35,25 @@ WorldPredictions WorldHeadsImpl::forward(const QueryStates& s) {
   return p;
 }
 
-WorldLoss WorldHeadsImpl::loss(const WorldPredictions& p, const WorldTargets& t, torch::Generator& generator) const {
+WorldLoss WorldHeadsImpl::loss(const WorldPredictions& p, const WorldTargets& t, torch::Generator& generator,
+                               const LossShare& share) const {
   const LossWeights& w = config_.loss_weights;
   WorldLoss loss;
   std::vector<torch::Tensor> terms;
   if (occ) {
-    loss.occ = occupancy_loss(p.occ, t.occ, config_.occupancy_loss, generator);
+    loss.occ = occupancy_loss(p.occ, t.occ, config_.occupancy_loss, generator, share);
     terms.push_back(w.occ * loss.occ.total);
   }
   if (occ_future) {
-    loss.occ_future = occupancy_loss(p.occ_future, t.occ_future, config_.occupancy_loss, generator);
+    loss.occ_future = occupancy_loss(p.occ_future, t.occ_future, config_.occupancy_loss, generator, share);
     terms.push_back(w.occ * loss.occ_future.total);
   }
   if (agent) {
-    loss.agent = agent_loss(p.agent, t.agent, config_.agent_loss);
+    loss.agent = agent_loss(p.agent, t.agent, config_.agent_loss, share);
     terms.push_back(w.agent * loss.agent.total);
   }
   if (agent_future) {
-    loss.agent_future = agent_loss(p.agent_future, t.agent_future, config_.agent_loss);
+    loss.agent_future = agent_loss(p.agent_future, t.agent_future, config_.agent_loss, share);
     terms.push_back(w.agent_future * loss.agent_future.total);
   }
   if (goal) {

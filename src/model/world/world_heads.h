@@ -8,6 +8,7 @@
 
 #include "model/world/agent_head.h"
 #include "model/world/goal_head.h"
+#include "model/world/loss_share.h"
 #include "model/world/occupancy_head.h"
 #include "model/world/world_queries.h"
 
@@ -38,7 +39,8 @@ class WorldHeadsImpl : public torch::nn::Module {
  public:
   explicit WorldHeadsImpl(const WorldModelConfig& config);
   WorldPredictions forward(const QueryStates& states);
-  WorldLoss loss(const WorldPredictions& predictions, const WorldTargets& targets, torch::Generator& generator) const;
+  WorldLoss loss(const WorldPredictions& predictions, const WorldTargets& targets, torch::Generator& generator,
+                 const LossShare& share = {}) const;
 
   // Separate weights for t and t+n (§6.1, §6.2).
   OccupancyDecoder occ{nullptr}, occ_future{nullptr};
