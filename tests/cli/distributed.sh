@@ -15,6 +15,7 @@
 set -eu
 sgdrive=$1
 here=$(dirname "$0")
+export SGDRIVE_DIST_TIMEOUT=120  # a rank that cannot join fails the test in minutes, not the default half hour
 tmp=$(mktemp -d); trap '[ -n "${KEEP:-}" ] || rm -rf "$tmp"' EXIT
 source "$here/mini_world.bash"
 source "$here/expect_error.bash"
