@@ -9,7 +9,7 @@
 # - only rank 0 writes: one log row per step;
 # - the stage-2 query caches computed by 2 ranks are the 1-rank files byte for byte;
 # - evaluation on 2 ranks writes the 1-rank CSVs byte for byte (ego-mlp, sgdrive, human);
-# - a planner run stopped after 2 steps on 2 ranks resumes on 1 rank to the 1-rank run's result;
+# - stage-1 and stage-2 runs stopped on 2 ranks resume on 1 rank to the 1-rank run's result;
 # - a rank killed mid-run fails the job within the collective timeout, naming the rank;
 # - a batch that does not split over the ranks is a clear error.
 set -eu
@@ -59,6 +59,14 @@ for stage in vision stage1a stage1b; do
   /usr/bin/python3 "$here/compare_runs.py" "$tmp/world/$stage" "$tmp/world2/$stage" 1e-5 4e-3 1e-3
 done
 cmp "$tmp/world/detection_thresholds.json" "$tmp/world2/detection_thresholds.json"
+# Stopped after the vision pretraining's first step on 2 ranks, resumed on 1: the 1-rank run.
+SGDRIVE_QUIET=1 launch "${world[@]}" --out "$tmp/world21" --stop-after 1 >/dev/null 2>"$tmp/world21.log" ||
+  { cat "$tmp/world21.log"; exit 1; }
+[ "$(cat "$tmp/world21/vision/latest")" = "step-00000001" ] && [ ! -e "$tmp/world21/stage1a" ]
+SGDRIVE_QUIET=1 "$sgdrive" "${world[@]}" --out "$tmp/world21" --resume >/dev/null
+for stage in vision stage1a stage1b; do
+  /usr/bin/python3 "$here/compare_runs.py" "$tmp/world/$stage" "$tmp/world21/$stage" 1e-5 4e-3 1e-3
+done
 cat > "$tmp/stage2.json" <<'JSON'
 {"planner_preset": "tiny", "planner": {"init_mode": "learned_prior"},
  "train": {"steps": 4, "batch_size": 4, "lr": 0.001, "warmup_steps": 1, "log_interval": 1}}
