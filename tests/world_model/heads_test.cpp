@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <numeric>
 #include <set>
 
@@ -174,6 +175,68 @@ TEST(OccupancyLoss, BceSamplesTwoFreeVoxelsPerOccupiedOne) {
   EXPECT_GT(seen.size(), 3u);  // the subset is random, not always the same voxels
 }
 
+// Two ranks simulated in one process, for the losses' share of a distributed batch (loss_share.h):
+// a first pass records what each rank hands to every collective, a second one hands back the sums
+// and the gathered values a real job would.
+struct SimulatedRanks {
+  std::vector<std::vector<std::vector<double>>> sums;      // [call][rank]
+  std::vector<std::vector<std::vector<int64_t>>> gathers;  // [call][rank]
+  LossShare share(int rank, bool record) {
+    auto sum_call = std::make_shared<size_t>(0), gather_call = std::make_shared<size_t>(0);
+    LossShare s;
+    s.rank = rank;
+    s.ranks = 2;
+    s.sum_over_ranks = [=](const std::vector<double>& v) {
+      const size_t call = (*sum_call)++;
+      if (record) {
+        sums.resize(std::max(sums.size(), call + 1), std::vector<std::vector<double>>(2));
+        sums[call][size_t(rank)] = v;
+        return v;
+      }
+      std::vector<double> total(v.size(), 0);
+      for (const auto& part : sums[call])
+        for (size_t i = 0; i < v.size(); ++i) total[i] += part[i];
+      return total;
+    };
+    s.gather = [=](const std::vector<int64_t>& v) {
+      const size_t call = (*gather_call)++;
+      if (record) {
+        gathers.resize(std::max(gathers.size(), call + 1), std::vector<std::vector<int64_t>>(2));
+        gathers[call][size_t(rank)] = v;
+        return std::vector<std::vector<int64_t>>{v};
+      }
+      return gathers[call];
+    };
+    return s;
+  }
+};
+
+TEST(OccupancyLoss, TwoRanksHalvesAverageToTheWholeBatch) {
+  // Two samples of 12 voxels with different occupied counts, so the halves' normalisers differ.
+  auto gen = generator(3);
+  const torch::Tensor logits = torch::randn({2, 2, 1, 3, 4}, gen, torch::kFloat64);
+  const torch::Tensor target = torch::tensor({1, 0, 0, 0, 1, 1, 0, 0, 0, 0, 0, 0,  //
+                                              0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0})
+                                   .view({2, 1, 3, 4});
+  auto whole_gen = generator(7);
+  const OccupancyLoss whole = occupancy_loss(logits, target, OccupancyLossConfig{}, whole_gen);
+  SimulatedRanks ranks;
+  for (int r = 0; r < 2; ++r) {
+    auto g = generator(7);
+    occupancy_loss(logits.narrow(0, r, 1), target.narrow(0, r, 1), {}, g, ranks.share(r, true));
+  }
+  double ce = 0, bce = 0;
+  for (int r = 0; r < 2; ++r) {
+    auto g = generator(7);  // every rank's generator is where the one-process one is
+    const OccupancyLoss half = occupancy_loss(logits.narrow(0, r, 1), target.narrow(0, r, 1), {}, g, ranks.share(r, false));
+    ce += half.ce.item<double>() / 2;
+    bce += half.bce.item<double>() / 2;
+  }
+  EXPECT_NEAR(ce, whole.ce.item<double>(), 1e-12);
+  EXPECT_NEAR(bce, whole.bce.item<double>(), 1e-12);  // the same free voxels, drawn over the whole batch
+  EXPECT_GT(whole.bce.item<double>(), 0);
+}
+
 TEST(OccupancyLoss, RejectsBadShapesAndLabels) {
   auto gen = generator(0);
   EXPECT_THROW(occupancy_loss(torch::zeros({1, 3, 1, 1, 2}), torch::zeros({1, 1, 1, 2}, torch::kLong), {}, gen), Error);
@@ -285,6 +348,24 @@ TEST(AgentLoss, EmptyGroundTruthIsAllNoObject) {
   // Every query takes no-object (weight 0.1 each): the weighted mean is the plain mean.
   EXPECT_NEAR(loss.ce.item<double>(), (nll4(l[0], 3) + nll4(l[1], 3) + nll4(l[2], 3)) / 3, 1e-12);
   EXPECT_EQ(loss.l1.item<double>(), 0.0);
+}
+
+TEST(AgentLoss, TwoRanksHalvesAverageToTheWholeBatch) {
+  // Sample 0 holds one truth, sample 1 none: the CE weights and the L1's truth count differ by half.
+  const std::vector<std::vector<double>> l0 = {{0.2, 0.1, 0, 1}, {0, 2, 0.5, 0}}, l1 = {{1, 0, 0, 2}, {0, 3, 0, -1}};
+  const AgentPrediction a = prediction(l0, {{30, -15, 0, 4, 2, 1.5, 0}, {10.5, 1.5, 0.2, 0.8, 0.6, 1.7, 0.3}});
+  const AgentPrediction b = prediction(l1, {{5, 5, 0, 1, 1, 1, 0}, {8, -3, 0, 1, 1, 1, 0}});
+  const AgentPrediction both{torch::cat({a.logits, b.logits}), torch::cat({a.boxes, b.boxes})};
+  const AgentTruth with = truth({1}, {{10, 2, 0, 0.5, 0.5, 1.8, -0.1}}), without = truth({}, {});
+  const AgentLoss whole = agent_loss(both, {with, without}, AgentLossConfig{});
+  SimulatedRanks ranks;
+  agent_loss(a, {with}, AgentLossConfig{}, ranks.share(0, true));
+  agent_loss(b, {without}, AgentLossConfig{}, ranks.share(1, true));
+  const AgentLoss h0 = agent_loss(a, {with}, AgentLossConfig{}, ranks.share(0, false));
+  const AgentLoss h1 = agent_loss(b, {without}, AgentLossConfig{}, ranks.share(1, false));
+  EXPECT_NEAR((h0.ce.item<double>() + h1.ce.item<double>()) / 2, whole.ce.item<double>(), 1e-12);
+  EXPECT_NEAR((h0.l1.item<double>() + h1.l1.item<double>()) / 2, whole.l1.item<double>(), 1e-12);
+  EXPECT_GT(whole.l1.item<double>(), 0);
 }
 
 TEST(AgentLoss, MatchedCrossEntropyAndL1ByHand) {
