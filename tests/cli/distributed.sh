@@ -9,7 +9,8 @@
 # - only rank 0 writes: one log row per step;
 # - the stage-2 query caches computed by 2 ranks are the 1-rank files byte for byte;
 # - evaluation on 2 ranks writes the 1-rank CSVs byte for byte (ego-mlp, sgdrive, human);
-# - stage-1 and stage-2 runs stopped on 2 ranks resume on 1 rank to the 1-rank run's result;
+# - stage-1 and stage-2 runs stopped on 2 ranks resume on 1 rank to the 1-rank run's result, and a
+#   stage-2 run stopped and resumed on 2 ranks is the uninterrupted one bit for bit;
 # - a rank killed mid-run fails the job within the collective timeout, naming the rank;
 # - a batch that does not split over the ranks is a clear error.
 set -eu
@@ -87,6 +88,10 @@ SGDRIVE_QUIET=1 launch "${planner[@]}" --out "$tmp/plan21" --stop-after 2 >/dev/
 [ "$(cat "$tmp/plan21/latest")" = "step-00000002" ]
 SGDRIVE_QUIET=1 "$sgdrive" "${planner[@]}" --out "$tmp/plan21" --resume >/dev/null
 compare "$tmp/plan1" "$tmp/plan21"
+# Stopped and resumed on 2 ranks: the uninterrupted 2-rank run, bit for bit.
+SGDRIVE_QUIET=1 launch "${planner[@]}" --out "$tmp/plan22" --stop-after 2 >/dev/null 2>&1
+SGDRIVE_QUIET=1 launch "${planner[@]}" --out "$tmp/plan22" --resume >/dev/null 2>&1
+cmp "$tmp/plan2/$(cat "$tmp/plan2/latest")/model.safetensors" "$tmp/plan22/$(cat "$tmp/plan22/latest")/model.safetensors"
 
 # Stage 3 (DiffGRPO) from that planner: each rank rolls out and scores its own scenes; the chains
 # draw their noise as the whole batch's would.
