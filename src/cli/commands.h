@@ -25,6 +25,10 @@ void add_bench(CLI::App& app);
 void add_chat(CLI::App& app);
 void add_plan(CLI::App& app);
 void add_launch(CLI::App& app);
+// In a distributed job (torchrun's variables set), an Error unless the chosen command runs as one
+// of its ranks (train ego-mlp | world | planner | rft, evaluate): the others would each write the
+// same outputs.
+void require_distributable(const CLI::App& app);
 
 // Shared by generate and demo: prints what was generated.
 struct GenerateRequest {

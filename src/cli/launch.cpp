@@ -3,10 +3,12 @@
 #include <unistd.h>
 
 #include <climits>
+#include <set>
 
 #include "cli/commands.h"
 #include "common/error.h"
 #include "common/launcher.h"
+#include "common/rank_environment.h"
 
 namespace sgdrive::cli {
 namespace {
@@ -19,6 +21,21 @@ std::string this_program() {
 }
 
 }  // namespace
+
+void require_distributable(const CLI::App& app) {
+  const RankEnvironment env = rank_environment();
+  if (!env.distributed()) return;
+  std::string command;
+  for (const CLI::App* sub = &app; !sub->get_subcommands().empty();) {
+    sub = sub->get_subcommands().front();
+    command += (command.empty() ? "" : " ") + sub->get_name();
+  }
+  const std::set<std::string> ranked = {"train ego-mlp", "train world", "train planner", "train rft", "evaluate"};
+  require(ranked.count(command) > 0,
+          "`sgdrive {}` does not run as a rank of a distributed job (WORLD_SIZE={}); these do: train ego-mlp, "
+          "train world, train planner, train rft, evaluate",
+          command, env.world_size);
+}
 
 void add_launch(CLI::App& app) {
   struct Request {

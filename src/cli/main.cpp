@@ -25,7 +25,10 @@ int main(int argc, char** argv) {
   sgdrive::cli::add_tokenize(app);
   sgdrive::cli::add_train(app);
   sgdrive::cli::add_viz(app);
-  app.parse_complete_callback([&] { sgdrive::init_logging(verbose); });
+  app.parse_complete_callback([&] {
+    sgdrive::init_logging(verbose);
+    sgdrive::cli::require_distributable(app);
+  });
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

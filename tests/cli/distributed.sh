@@ -123,6 +123,11 @@ port=$((port + 1))
 expect_error "does not split evenly over 2 ranks" "$sgdrive" launch --nproc 2 --master-port "$port" -- \
   train ego-mlp --data "$tmp/mini.sqlite" --config "$tmp/ego3.json" --threads 1 --out "$tmp/ego3"
 
+# A command that is not a rank's (here: generate) refuses to run in a job rather than write twice.
+port=$((port + 1))
+expect_error "does not run as a rank of a distributed job" "$sgdrive" launch --nproc 2 --master-port "$port" -- \
+  generate --preset "$tmp/mini.sqlite.json" --out "$tmp/twice.sqlite"
+[ ! -e "$tmp/twice.sqlite" ] || fail "generate wrote under launch"
 set -e
 
 # Rank 1 killed mid-run: the job fails within the timeout and names it.
