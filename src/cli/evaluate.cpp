@@ -82,16 +82,17 @@ void score_scene(const Scene& scene, const MetricCache& cache, const Trajectory&
   row.valid = true;
 }
 
-// One scene, NAVSIM's loop (§2): metric cache -> agent -> score, once per metric (`epdms[m]`: v2,
-// else v1.1). The agent plans once when it is not privileged; a privileged one reads each metric's
-// cache. A failing agent or scene makes the row invalid (NAVSIM's valid = False) instead of
-// stopping the whole evaluation.
 // What a rank planned for a scene, or why it could not: in a distributed evaluation, the plan
 // rank 0 scores.
 struct PlannedScene {
   std::optional<Trajectory> trajectory;
   std::string error;
 };
+
+// One scene, NAVSIM's loop (§2): metric cache -> agent -> score, once per metric (`epdms[m]`: v2,
+// else v1.1). The agent plans once when it is not privileged; a privileged one reads each metric's
+// cache. A failing agent or scene makes the row invalid (NAVSIM's valid = False) instead of
+// stopping the whole evaluation. `given`: the plan a rank made (plans_of_every_rank).
 
 std::vector<SceneRow> evaluate_scene(const Dataset& data, const std::string& token, const Agent& agent,
                                      const std::vector<bool>& epdms, std::optional<Trajectory>& planned,
@@ -238,8 +239,8 @@ std::optional<std::vector<PlannedScene>> plans_of_every_rank(const Dataset& data
                                                              const Agent& agent, int threads,
                                                              std::map<std::string, double>& counters) {
   const JobPlace job = job_place();
-  const size_t begin = tokens.size() * size_t(job.rank) / size_t(job.size);
-  const size_t end = tokens.size() * size_t(job.rank + 1) / size_t(job.size);
+  const RowRange share = contiguous_share(int64_t(tokens.size()), job.rank, job.size);
+  const size_t begin = size_t(share.begin), end = size_t(share.end);
   std::vector<PlannedScene> mine(end - begin);
   spdlog::info("rank {} of {} plans scenes {}..{} of {}", job.rank, job.size, begin + 1, end, tokens.size());
   Progress progress(fmt::format("plan {} (rank {} of {})", agent.name(), job.rank, job.size), mine.size(), "scenes");

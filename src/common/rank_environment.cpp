@@ -7,19 +7,26 @@
 namespace sgdrive {
 namespace {
 
-int integer(const EnvLookup& lookup, const std::string& name, int low, int high) {
+// The variable `name`, parsed whole by `parse` (std::stoi, std::stod) and in [low, high].
+template <typename T, typename Parse>
+T number(const EnvLookup& lookup, const std::string& name, T low, T high, const char* kind, Parse parse) {
   const std::optional<std::string> text = lookup(name);
   require(text.has_value(), "{} is not set: a distributed job (WORLD_SIZE set) needs it", name);
   size_t used = 0;
-  int value = 0;
+  T value{};
   try {
-    value = std::stoi(*text, &used);
+    value = parse(*text, &used);
   } catch (const std::exception&) {
     used = 0;
   }
   require(used == text->size() && !text->empty() && value >= low && value <= high,
-          "{}='{}': expected an integer in [{}, {}]", name, *text, low, high);
+          "{}='{}': expected {} in [{}, {}]", name, *text, kind, low, high);
   return value;
+}
+
+int integer(const EnvLookup& lookup, const std::string& name, int low, int high) {
+  return number(lookup, name, low, high, "an integer",
+                [](const std::string& s, size_t* used) { return std::stoi(s, used); });
 }
 
 }  // namespace
@@ -41,6 +48,9 @@ RankEnvironment rank_environment(const EnvLookup& lookup) {
   require(addr.has_value() && !addr->empty(), "MASTER_ADDR is not set: a distributed job (WORLD_SIZE set) needs it");
   env.master_addr = *addr;
   env.master_port = integer(lookup, "MASTER_PORT", 1, 65535);
+  if (lookup("SGDRIVE_DIST_TIMEOUT"))
+    env.timeout_s = number(lookup, "SGDRIVE_DIST_TIMEOUT", 1e-3, 1e7, "seconds",
+                           [](const std::string& s, size_t* used) { return std::stod(s, used); });
   return env;
 }
 

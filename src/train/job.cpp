@@ -9,6 +9,8 @@ JobPlace job_place() {
   return {group.rank(), group.size()};
 }
 
+RowRange contiguous_share(int64_t n, int rank, int ranks) { return {n * rank / ranks, n * (rank + 1) / ranks}; }
+
 std::vector<std::string> gather_on_main(const std::string& key, const std::string& payload) {
   return ProcessGroup::world().gather_on_main(key, payload);
 }

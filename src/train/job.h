@@ -2,6 +2,7 @@
 // exchange they need. The c10d side is train/process_group.h.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -12,6 +13,14 @@ struct JobPlace {
   bool main() const { return rank == 0; }
 };
 JobPlace job_place();
+
+// Rank `rank`'s contiguous share [begin, end) of `n` items (rows, scenes) split over `ranks`: the
+// ranks' shares in rank order make 0 .. n-1, and differ in size by at most one.
+struct RowRange {
+  int64_t begin = 0, end = 0;
+  int64_t size() const { return end - begin; }
+};
+RowRange contiguous_share(int64_t n, int rank, int ranks);
 
 // Rank 0 receives every rank's payload in rank order; the other ranks get an empty list. `key`
 // names the exchange; a one-process job returns {payload}.

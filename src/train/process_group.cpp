@@ -13,20 +13,6 @@
 namespace sgdrive {
 namespace {
 
-std::chrono::milliseconds timeout_from_env() {
-  const std::optional<std::string> text = process_env("SGDRIVE_DIST_TIMEOUT");
-  if (!text) return std::chrono::seconds(1800);
-  double seconds = 0;
-  size_t used = 0;
-  try {
-    seconds = std::stod(*text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  require(used == text->size() && seconds > 0, "SGDRIVE_DIST_TIMEOUT='{}': expected seconds > 0", *text);
-  return std::chrono::milliseconds(static_cast<int64_t>(seconds * 1000));
-}
-
 // FNV-1a over the bytes of every parameter and buffer, in name order.
 int64_t weights_checksum(torch::nn::Module& model) {
   uint64_t hash = 1469598103934665603ull;
@@ -50,12 +36,13 @@ struct ProcessGroup::Backend {
 };
 
 ProcessGroup& ProcessGroup::world() {
-  static ProcessGroup group(rank_environment(), timeout_from_env());
+  static ProcessGroup group(rank_environment());
   return group;
 }
 
-ProcessGroup::ProcessGroup(const RankEnvironment& env, std::chrono::milliseconds timeout) : env_(env) {
+ProcessGroup::ProcessGroup(const RankEnvironment& env) : env_(env) {
   if (!env.distributed()) return;
+  const std::chrono::milliseconds timeout(static_cast<int64_t>(env.timeout_s * 1000));
   backend_ = std::make_shared<Backend>();
   backend_->timeout = timeout;
   try {
@@ -214,8 +201,7 @@ void ProcessGroup::require_same_weights(torch::nn::Module& model, const std::str
 RowRange rank_rows(const ProcessGroup& group, int64_t batch, const std::string& what) {
   require(batch % group.size() == 0, "{}: a batch of {} does not split evenly over {} ranks", what, batch,
           group.size());
-  const int64_t share = batch / group.size();
-  return {group.rank() * share, (group.rank() + 1) * share};
+  return contiguous_share(batch, group.rank(), group.size());
 }
 
 }  // namespace sgdrive

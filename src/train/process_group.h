@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "common/rank_environment.h"
+#include "train/job.h"
 
 namespace sgdrive {
 
@@ -23,7 +24,7 @@ class ProcessGroup {
   // The job this process belongs to, joined on first use from the environment.
   static ProcessGroup& world();
 
-  ProcessGroup(const RankEnvironment& env, std::chrono::milliseconds timeout);
+  explicit ProcessGroup(const RankEnvironment& env);
 
   int rank() const { return env_.rank; }
   int size() const { return env_.world_size; }
@@ -63,10 +64,6 @@ class ProcessGroup {
 
 // The rows [begin, end) of a batch of `batch` rows this rank computes: contiguous, equal shares.
 // A batch that does not divide evenly among the ranks is an Error naming `what`.
-struct RowRange {
-  int64_t begin = 0, end = 0;
-  int64_t size() const { return end - begin; }
-};
 RowRange rank_rows(const ProcessGroup& group, int64_t batch, const std::string& what);
 
 }  // namespace sgdrive

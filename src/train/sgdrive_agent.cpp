@@ -6,8 +6,8 @@
 #include <atomic>
 #include <chrono>
 #include <filesystem>
-#include <set>
 #include <map>
+#include <set>
 
 #include "common/atomic_file.h"
 #include "common/error.h"
@@ -169,8 +169,8 @@ void cache_on_every_rank(ProcessGroup& group, WorldRun& world, const Dataset& da
                          const std::vector<std::string>& todo, const std::string& out, int threads,
                          const QueryCacheOptions& options, const std::string& label) {
   auto share = [&](int rank) {
-    return std::pair<size_t, size_t>{todo.size() * size_t(rank) / size_t(group.size()),
-                                     todo.size() * size_t(rank + 1) / size_t(group.size())};
+    const RowRange r = contiguous_share(int64_t(todo.size()), rank, group.size());
+    return std::pair<size_t, size_t>{size_t(r.begin), size_t(r.end)};
   };
   auto rank_dir = [&](int rank) { return (fs::path(out) / fmt::format("rank-{}", rank)).string(); };
   const auto [begin, end] = share(group.rank());
@@ -218,24 +218,27 @@ CacheReport cache_query_states(const std::string& world_run, const std::string& 
   WorldRun world = load_world_run(world_run);
   const Dataset dataset(data);
   const QueryCacheOptions options{fp16, 256};
-  // The scenes not cached yet. Only rank 0 writes `out`, and only after every rank has read it.
-  std::set<std::string> cached;
-  if (fs::exists(fs::path(out) / "index.json")) {
-    const QueryCache existing(out);
-    cached.insert(existing.tokens().begin(), existing.tokens().end());
-  }
-  std::vector<std::string> todo;
-  for (const std::string& token : dataset.scene_tokens(split))
-    if (!cached.count(token)) todo.push_back(token);
+  CacheReport report;
+  std::vector<std::string> todo;  // the scenes not cached yet
   if (group.size() == 1) {
     QueryCacheWriter writer(out, options);
+    for (const std::string& token : dataset.scene_tokens(split))
+      if (!writer.contains(token)) todo.push_back(token);
     compute_query_states(world, dataset, todo, writer, threads, "cache " + split);
+    report.scenes = writer.size();
   } else {
+    // Only rank 0 writes `out`, and only after every rank has read which scenes it holds.
+    std::set<std::string> cached;
+    if (fs::exists(fs::path(out) / "index.json")) {
+      const QueryCache existing(out);
+      cached.insert(existing.tokens().begin(), existing.tokens().end());
+    }
+    for (const std::string& token : dataset.scene_tokens(split))
+      if (!cached.count(token)) todo.push_back(token);
     cache_on_every_rank(group, world, dataset, todo, out, threads, options, "cache " + split);
+    report.scenes = int64_t(cached.size() + todo.size());
   }
-  CacheReport report;
   report.computed = int64_t(todo.size());
-  report.scenes = int64_t(cached.size()) + report.computed;
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;
 }

@@ -85,6 +85,12 @@ TEST(RankEnvironment, BadValuesNameTheVariable) {
   EXPECT_NE(message("MASTER_PORT", "12x").find("MASTER_PORT='12x'"), std::string::npos);
   EXPECT_NE(message("MASTER_ADDR", std::nullopt).find("MASTER_ADDR is not set"), std::string::npos);
   EXPECT_NE(message("LOCAL_RANK", "5").find("LOCAL_RANK='5'"), std::string::npos);
+  EXPECT_NE(message("SGDRIVE_DIST_TIMEOUT", "soon").find("SGDRIVE_DIST_TIMEOUT='soon'"), std::string::npos);
+  EXPECT_NE(message("SGDRIVE_DIST_TIMEOUT", "0").find("expected seconds"), std::string::npos);
+  std::map<std::string, std::string> timed = good;
+  timed["SGDRIVE_DIST_TIMEOUT"] = "2.5";
+  EXPECT_EQ(rank_environment(lookup_in(timed)).timeout_s, 2.5);
+  EXPECT_EQ(rank_environment(lookup_in(good)).timeout_s, 1800);
 }
 
 TEST(Launcher, EveryRankGetsItsEnvironment) {
