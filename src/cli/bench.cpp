@@ -82,6 +82,11 @@ void add_bench(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--llm-layers", train->llm_layers, "Run the first N decoder layers only (0 = all)")
       ->capture_default_str();
+  cmd->add_option("--shard-ranks", train->shard_ranks,
+                  "Measure rank 0 of an N-rank job with --shard-optimizer (ZeRO stage 1): AdamW's moments for its "
+                  "1/N share of the parameters only (the broadcast to the other ranks is not run)")
+      ->check(CLI::Range(1, 65536))
+      ->capture_default_str();
   cmd->add_option("--seed", train->seed, "Seed of the random weights and inputs");
   cmd->add_option("--out", train->out, "Write the figures as JSON here");
   cmd->callback([train] {

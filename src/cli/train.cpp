@@ -13,6 +13,12 @@
 namespace sgdrive::cli {
 namespace {
 
+void add_shard_optimizer(CLI::App* cmd, bool& shard) {
+  cmd->add_flag("--shard-optimizer", shard,
+                "In a distributed job, keep AdamW's moments for 1/N of the parameters on each of the N ranks (ZeRO "
+                "stage 1): the same steps, less memory per rank; a run may resume with or without it");
+}
+
 void run_train_ego_mlp(const EgoMlpTrainOptions& options) {
   const EgoMlpTrainReport r = train_ego_mlp(options);
   if (!job_place().main()) return;  // in a distributed job rank 0 reports for all
@@ -40,6 +46,7 @@ void add_train_ego_mlp(CLI::App& train) {
       ->capture_default_str();
   cmd->add_flag("--resume", options->resume, "Continue the run in --out from its latest checkpoint");
   cmd->add_option("--threads", options->threads, "Scene loading threads (0 = all cores)")->check(CLI::Range(0, 1024))->capture_default_str();
+  add_shard_optimizer(cmd, options->shard_optimizer);
   cmd->callback([options] { run_train_ego_mlp(*options); });
 }
 
@@ -97,6 +104,7 @@ void add_train_world(CLI::App& train) {
       ->check(CLI::Range(int64_t(0), int64_t(1) << 40));
   cmd->add_option("--stop-after", options->stop_after, "Stop each stage after N steps, as if killed (for tests)")
       ->check(CLI::Range(int64_t(0), int64_t(1) << 40));
+  add_shard_optimizer(cmd, options->shard_optimizer);
   cmd->callback([options] { run_train_world(*options); });
 }
 
@@ -133,6 +141,7 @@ void add_train_planner(CLI::App& train) {
   cmd->add_option("--threads", options->threads, "Query caching threads (0 = all cores)")->check(CLI::Range(0, 1024))->capture_default_str();
   cmd->add_option("--stop-after", options->stop_after, "Stop after N planner steps, as if killed (for tests)")
       ->check(CLI::Range(int64_t(0), int64_t(1) << 40));
+  add_shard_optimizer(cmd, options->shard_optimizer);
   cmd->callback([options] { run_train_planner(*options); });
 }
 
@@ -166,6 +175,7 @@ void add_train_rft(CLI::App& train) {
       ->capture_default_str();
   cmd->add_option("--stop-after", options->stop_after, "Stop after N steps, as if killed (for tests)")
       ->check(CLI::Range(int64_t(0), int64_t(1) << 40));
+  add_shard_optimizer(cmd, options->shard_optimizer);
   cmd->callback([options] { run_train_rft(*options); });
 }
 

@@ -1,7 +1,6 @@
 #include "train/checkpoint.h"
 
 #include <ATen/CPUGeneratorImpl.h>
-#include <c10/util/string_utils.h>
 #include <fmt/format.h>
 
 #include <filesystem>
@@ -24,17 +23,6 @@ using vlm::TensorMap;
 
 constexpr const char* kStateFormat = "sgdrive-train-state";
 constexpr int kStateVersion = 1;
-
-// Module tensors (parameters, then buffers) by their module path.
-// libtorch keys an optimizer's per-parameter state by the parameter's TensorImpl address
-// (torch/csrc/api/src/optim/adamw.cpp); mapping it back to the module path gives stable names.
-std::string state_key(const torch::Tensor& p) { return c10::guts::to_string(p.unsafeGetTensorImpl()); }
-
-std::map<std::string, std::string> parameter_names(const torch::nn::Module& model) {
-  std::map<std::string, std::string> by_key;
-  for (const auto& p : model.named_parameters()) by_key[state_key(p.value())] = p.key();
-  return by_key;
-}
 
 std::string hex(const torch::Tensor& bytes) {
   const torch::Tensor b = bytes.contiguous();
@@ -69,52 +57,6 @@ std::string required_file(const std::string& dir, const std::string& name) {
   const std::string path = (fs::path(dir) / name).string();
   require(fs::is_regular_file(path), "checkpoint {}: missing {}", dir, name);
   return path;
-}
-
-TensorMap optimizer_tensors(const torch::nn::Module& model, const torch::optim::AdamW& optimizer,
-                            Metadata& metadata) {
-  const std::map<std::string, std::string> names = parameter_names(model);
-  TensorMap tensors;
-  for (const auto& group : optimizer.param_groups())
-    for (const torch::Tensor& p : group.params()) {
-      auto it = optimizer.state().find(state_key(p));
-      if (it == optimizer.state().end()) continue;  // never updated: AdamW creates state lazily
-      const auto& s = static_cast<const torch::optim::AdamWParamState&>(*it->second);
-      require(!s.max_exp_avg_sq().defined(), "checkpoint: amsgrad state is not supported");
-      const std::string name = "optimizer." + names.at(state_key(p));
-      tensors[name + ".exp_avg"] = s.exp_avg();
-      tensors[name + ".exp_avg_sq"] = s.exp_avg_sq();
-      metadata[name + ".step"] = std::to_string(s.step());
-    }
-  return tensors;
-}
-
-void restore_optimizer(const std::string& path, const torch::nn::Module& model, torch::optim::AdamW& optimizer) {
-  const vlm::SafetensorsFile file(path);
-  const std::map<std::string, std::string> names = parameter_names(model);
-  size_t restored = 0;
-  for (auto& group : optimizer.param_groups())
-    for (const torch::Tensor& p : group.params()) {
-      const std::string name = "optimizer." + names.at(state_key(p));
-      auto step = file.metadata().find(name + ".step");
-      if (step == file.metadata().end()) continue;  // not updated before the checkpoint
-      auto state = std::make_unique<torch::optim::AdamWParamState>();
-      try {
-        state->step(std::stoll(step->second));
-      } catch (const std::exception&) {
-        fail("{}: metadata '{}.step' = '{}' is not an integer", path, name, step->second);
-      }
-      auto moment = [&](const std::string& suffix) {
-        torch::Tensor t = file.read(name + suffix, torch::kFloat32);
-        require(t.sizes() == p.sizes(), "{}: tensor '{}{}' has the wrong shape", path, name, suffix);
-        return t;
-      };
-      state->exp_avg(moment(".exp_avg"));
-      state->exp_avg_sq(moment(".exp_avg_sq"));
-      optimizer.state()[state_key(p)] = std::move(state);
-      ++restored;
-    }
-  require(restored * 2 == file.entries().size(), "{}: holds state of parameters the model does not optimise", path);
 }
 
 TrainState read_state(const std::string& path) {
@@ -176,7 +118,7 @@ void read_tensors_into(const std::string& path, const std::map<std::string, torc
 }
 
 std::string save_checkpoint(const std::string& run_dir, const torch::nn::Module& model,
-                            const torch::optim::AdamW& optimizer, const TrainState& state,
+                            const OptimizerState& optimizer, const TrainState& state,
                             const std::string& config_json, const std::map<std::string, torch::Tensor>* average) {
   const fs::path run(run_dir);
   const fs::path final_dir = run / step_folder(state.step);
@@ -187,9 +129,9 @@ std::string save_checkpoint(const std::string& run_dir, const torch::nn::Module&
   for (const auto& [name, t] : named_tensors(model)) weights[name] = t.detach();
   vlm::write_safetensors((temp_dir / "model.safetensors").string(), weights, {{"format", "pt"}});
   if (average) vlm::write_safetensors((temp_dir / kAverageFile).string(), *average, {{"format", "pt"}});
-  Metadata metadata{{"format", "pt"}};
-  const TensorMap moments = optimizer_tensors(model, optimizer, metadata);
-  vlm::write_safetensors((temp_dir / "optimizer.safetensors").string(), moments, metadata);
+  Metadata metadata = optimizer.metadata;
+  metadata["format"] = "pt";
+  vlm::write_safetensors((temp_dir / "optimizer.safetensors").string(), optimizer.tensors, metadata);
   write_file_atomic((temp_dir / "state.json").string(), state_json(state));
   write_file_atomic((temp_dir / "config.json").string(), config_json);
   fs::remove_all(final_dir);
@@ -233,12 +175,12 @@ RunConfigText run_config_text(const std::string& config_path, bool resume, const
   return {checkpoint_config(checkpoint), checkpoint + "/config.json"};
 }
 
-TrainState load_checkpoint(const std::string& run_dir, torch::nn::Module& model, torch::optim::AdamW& optimizer) {
+TrainState load_checkpoint(const std::string& run_dir, torch::nn::Module& model, ShardedAdamW& optimizer) {
   const std::string dir = latest_checkpoint(run_dir);
   const std::string state_path = required_file(dir, "state.json");
   const std::string optimizer_path = required_file(dir, "optimizer.safetensors");
   read_tensors_into(required_file(dir, "model.safetensors"), named_tensors(model));
-  restore_optimizer(optimizer_path, model, optimizer);
+  optimizer.load_state(vlm::SafetensorsFile(optimizer_path));
   return read_state(state_path);
 }
 

@@ -16,6 +16,8 @@
 #include <map>
 #include <string>
 
+#include "train/sharded_adamw.h"
+
 namespace sgdrive {
 
 struct TrainState {
@@ -25,10 +27,11 @@ struct TrainState {
 
 inline constexpr const char* kAverageFile = "ema.safetensors";
 
-// Writes RUN/step-<N>/ (with `average` as ema.safetensors when given), points RUN/latest at it and
-// removes older step folders. Returns the folder.
+// Writes RUN/step-<N>/ (`optimizer` from ShardedAdamW::gather_state, `average` as
+// ema.safetensors when given), points RUN/latest at it and removes older step folders. Returns the
+// folder.
 std::string save_checkpoint(const std::string& run_dir, const torch::nn::Module& model,
-                            const torch::optim::AdamW& optimizer, const TrainState& state,
+                            const OptimizerState& optimizer, const TrainState& state,
                             const std::string& config_json,
                             const std::map<std::string, torch::Tensor>* average = nullptr);
 
@@ -38,7 +41,7 @@ bool has_checkpoint(const std::string& run_dir);
 
 // Restores model, optimizer and torch's generator from latest_checkpoint(run_dir). Every missing
 // file, tensor or field (and any tensor the model does not have) is an Error naming it.
-TrainState load_checkpoint(const std::string& run_dir, torch::nn::Module& model, torch::optim::AdamW& optimizer);
+TrainState load_checkpoint(const std::string& run_dir, torch::nn::Module& model, ShardedAdamW& optimizer);
 
 // The weights inference runs, from a checkpoint folder: the average when the run kept one, else
 // the trained weights.

@@ -27,6 +27,7 @@ struct EgoMlpTrainOptions {
   bool resume = false;
   int threads = 0;          // scene loading threads, 0 = all cores (torch itself runs on one)
   int64_t stop_after = 0;   // > 0: stop after this many steps (with a checkpoint), as if killed
+  bool shard_optimizer = false;  // ZeRO stage 1 over the ranks of a distributed job (TrainRun)
 };
 
 struct EgoMlpTrainReport {

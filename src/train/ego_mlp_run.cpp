@@ -96,7 +96,7 @@ EgoMlpTrainReport train_ego_mlp(const EgoMlpTrainOptions& options) {
       spdlog::warn("{}: no split '{}' to evaluate on", options.data, options.eval_split);
     }
   }
-  TrainRun run{options.out, config_text.json, options.resume, "train ego-mlp", options.stop_after};
+  TrainRun run{options.out, config_text.json, options.resume, "train ego-mlp", options.stop_after, options.shard_optimizer};
   const TrainSummary summary = train_model(config.train, *model, report.samples, loss, run, evaluate);
   if (evaluate) report.eval_loss = evaluate().begin()->second;
   report.start_step = summary.start_step;

@@ -124,7 +124,7 @@ PlannerTrainReport train_planner(const PlannerTrainOptions& options) {
       return std::map<std::string, double>{
           {"l1", sampled_l1(model, *eval_cache, config.eval_batch, config.train.seed)}};
     };
-  TrainRun run{options.out, config_text.json, options.resume, "train planner", options.stop_after};
+  TrainRun run{options.out, config_text.json, options.resume, "train planner", options.stop_after, options.shard_optimizer};
   const TrainSummary summary = train_model(config.train, *model, cache.size(), loss, run, evaluate);
 
   PlannerTrainReport report;

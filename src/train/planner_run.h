@@ -52,6 +52,7 @@ struct PlannerTrainOptions {
   std::string config_path;  // PlannerRunConfig JSON; empty: defaults (or the run's, on resume)
   bool resume = false;
   int64_t stop_after = 0;   // > 0: stop after this many steps (with a checkpoint), as if killed
+  bool shard_optimizer = false;  // ZeRO stage 1 over the ranks of a distributed job (TrainRun)
 };
 
 struct PlannerTrainReport {

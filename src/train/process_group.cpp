@@ -87,6 +87,46 @@ void run_collective(const ProcessGroup& g, const char* what, Start start) {
 
 }  // namespace
 
+namespace {
+
+// DDP's bucket_cap_mb.
+constexpr int64_t kBucketBytes = int64_t(25) << 20;
+
+int64_t bytes(const torch::Tensor& t) { return t.numel() * t.element_size(); }
+
+// Consecutive runs of `tensors` of one dtype and device and at most kBucketBytes (or one tensor):
+// each bucket is [begin, end) of the list.
+std::vector<std::pair<size_t, size_t>> buckets(const std::vector<torch::Tensor>& tensors) {
+  std::vector<std::pair<size_t, size_t>> out;
+  for (size_t begin = 0; begin < tensors.size();) {
+    size_t end = begin;
+    int64_t size = 0;
+    while (end < tensors.size() && tensors[end].scalar_type() == tensors[begin].scalar_type() &&
+           tensors[end].device() == tensors[begin].device() &&
+           (end == begin || size + bytes(tensors[end]) <= kBucketBytes))
+      size += bytes(tensors[end++]);
+    out.emplace_back(begin, end);
+    begin = end;
+  }
+  return out;
+}
+
+// The tensors [begin, end) laid end to end, and the copy back.
+torch::Tensor flatten(const std::vector<torch::Tensor>& tensors, std::pair<size_t, size_t> range) {
+  std::vector<torch::Tensor> flat_parts;
+  for (size_t i = range.first; i < range.second; ++i) flat_parts.push_back(tensors[i].reshape(-1));
+  return torch::cat(flat_parts);
+}
+void unflatten(const torch::Tensor& flat, const std::vector<torch::Tensor>& tensors, std::pair<size_t, size_t> range) {
+  int64_t at = 0;
+  for (size_t i = range.first; i < range.second; ++i) {
+    tensors[i].copy_(flat.narrow(0, at, tensors[i].numel()).view_as(tensors[i]));
+    at += tensors[i].numel();
+  }
+}
+
+}  // namespace
+
 ProcessGroup::Traffic ProcessGroup::average_gradients(const std::vector<torch::Tensor>& params) {
   Traffic traffic;
   if (!backend_) return traffic;
@@ -104,26 +144,29 @@ ProcessGroup::Traffic ProcessGroup::average_gradients(const std::vector<torch::T
     if (!p.grad().defined()) p.mutable_grad() = torch::zeros_like(p);
     grads.push_back(p.grad());
   }
-  const int64_t cap_bytes = int64_t(25) << 20;
-  for (size_t begin = 0; begin < grads.size();) {
-    size_t end = begin;
-    int64_t bytes = 0;
-    while (end < grads.size() && grads[end].scalar_type() == grads[begin].scalar_type() &&
-           grads[end].device() == grads[begin].device() &&
-           (end == begin || bytes + grads[end].numel() * grads[end].element_size() <= cap_bytes))
-      bytes += grads[end].numel() * grads[end++].element_size();
-    std::vector<torch::Tensor> flat_parts;
-    for (size_t i = begin; i < end; ++i) flat_parts.push_back(grads[i].reshape(-1));
-    std::vector<torch::Tensor> bucket = {torch::cat(flat_parts)};
+  for (const auto& range : buckets(grads)) {
+    std::vector<torch::Tensor> bucket = {flatten(grads, range)};
     run_collective(*this, "all-reduce of the gradients", [&] { return backend_->group->allreduce(bucket); });
     bucket[0].div_(size());
-    traffic.bytes += bytes;
-    int64_t at = 0;
-    for (size_t i = begin; i < end; ++i) {
-      grads[i].copy_(bucket[0].narrow(0, at, grads[i].numel()).view_as(grads[i]));
-      at += grads[i].numel();
-    }
-    begin = end;
+    unflatten(bucket[0], grads, range);
+    traffic.bytes += bytes(bucket[0]);
+  }
+  traffic.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return traffic;
+}
+
+ProcessGroup::Traffic ProcessGroup::broadcast(const std::vector<torch::Tensor>& parts, int root) {
+  Traffic traffic;
+  if (!backend_) return traffic;
+  const auto start = std::chrono::steady_clock::now();
+  torch::NoGradGuard no_grad;
+  for (const auto& range : buckets(parts)) {
+    std::vector<torch::Tensor> bucket = {flatten(parts, range)};  // the root's; overwritten elsewhere
+    c10d::BroadcastOptions options;
+    options.rootRank = root;
+    run_collective(*this, "broadcast", [&] { return backend_->group->broadcast(bucket, options); });
+    if (rank() != root) unflatten(bucket[0], parts, range);
+    traffic.bytes += bytes(bucket[0]);
   }
   traffic.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return traffic;

@@ -40,6 +40,9 @@ class ProcessGroup {
     int64_t bytes = 0;
   };
   Traffic average_gradients(const std::vector<torch::Tensor>& params);
+  // Each of `parts` (1-D, contiguous, of one dtype and the same lengths on every rank) overwritten
+  // on every rank by rank `root`'s, in buckets of at most 25 MB. Returns the time and the bytes.
+  Traffic broadcast(const std::vector<torch::Tensor>& parts, int root);
   // The sum over ranks of each value, and the mean (the logged losses).
   std::vector<double> sum(const std::vector<double>& values);
   std::vector<double> mean(const std::vector<double>& values);

@@ -214,7 +214,7 @@ RftReport train_rft(const RftOptions& options) {
                      {{"policy", l.policy}, {"bc", l.behaviour_cloning}, {"reward", r.reward.mean()}, {"pdms", r.pdms.mean()}}};
   };
   TrainRun run{options.out, config_json, options.resume && has_checkpoint(options.out), "train rft",
-               options.stop_after};
+               options.stop_after, options.shard_optimizer};
   const TrainSummary summary = train_model(config.train, *policy, cache.size(), loss, run);
 
   report.start_step = summary.start_step;

@@ -23,6 +23,7 @@ struct RftOptions {
   bool resume = false;
   int threads = 0;          // metric caches and scoring; 0 = all cores
   int64_t stop_after = 0;   // > 0: stop after this many steps (with a checkpoint), as if killed
+  bool shard_optimizer = false;  // ZeRO stage 1 over the ranks of a distributed job (TrainRun)
 };
 
 struct RftReport {

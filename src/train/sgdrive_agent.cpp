@@ -270,6 +270,7 @@ SGDrivePlannerReport train_sgdrive_planner(const SGDrivePlannerOptions& options)
   train.config_path = config_path;
   train.resume = options.resume && has_checkpoint(options.out);  // a run killed while caching starts fresh
   train.stop_after = options.stop_after;
+  train.shard_optimizer = options.shard_optimizer;
   report.planner = train_planner(train);
   return report;
 }

@@ -37,6 +37,7 @@ struct SGDrivePlannerOptions {
   bool fp16 = false;              // cache the query states as f16
   int threads = 0;                // 0 = all cores
   int64_t stop_after = 0;
+  bool shard_optimizer = false;  // ZeRO stage 1 over the ranks of a distributed job (TrainRun)
 };
 
 struct SGDrivePlannerReport {

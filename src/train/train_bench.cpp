@@ -85,6 +85,7 @@ struct StepTimes {
 
 int run_train_bench(const TrainBenchOptions& o) {
   require(o.steps >= 1, "--steps must be at least 1");
+  require(o.shard_ranks >= 1, "--shard-ranks must be at least 1");
   require(o.tiles_per_frame >= 0 && o.batch_size >= 0 && o.llm_layers >= 0 && o.answer_tokens >= 1,
           "--tiles-per-frame, --batch-size and --llm-layers must be ≥ 0 and --answer-tokens ≥ 1");
   std::string where;
@@ -103,21 +104,24 @@ int run_train_bench(const TrainBenchOptions& o) {
   world_model::SGDrive model = make_sgdrive(c);
   model->train();
   const std::vector<torch::Tensor> trainable = apply_freezing(*model, train.frozen);
-  torch::optim::AdamW optimizer = make_optimizer(train, trainable);
+  ShardedAdamW optimizer(train, *model, trainable, {0, o.shard_ranks});
   const WorldBatch batch = synthetic_batch(c, o, batch_size, tiles_per_frame);
   const int64_t total_parameters = count(model->parameters()), trainable_parameters = count(trainable);
-  // fp32 weights, a gradient per trainable weight and AdamW's two moments (exp_avg, exp_avg_sq).
+  // fp32 weights, a gradient per trainable weight and AdamW's two moments (exp_avg, exp_avg_sq)
+  // for the trainable weights of this rank's share.
   const double weights_gb = 4e-9 * total_parameters, gradients_gb = 4e-9 * trainable_parameters,
-               moments_gb = 8e-9 * trainable_parameters;
+               moments_gb = 8e-9 * optimizer.share_elements();
   fmt::print("SGDrive '{}' stage 1b, random weights, float32, cpu, {} thread(s); LLM {} of {} decoder layers\n",
              o.config, torch::get_num_threads(), c.vlm_config.llm.layers, full_layers);
   fmt::print("batch {} × {} tokens ({} frames × {} tiles × {} image tokens, {} query, {} labelled answer)\n",
              batch_size, batch.input_ids.size(1), c.features.num_frames, tiles_per_frame, c.vlm_config.tokens_per_tile(),
              c.world_config.queries.world_tokens() + c.world_config.queries.dream_tokens(), o.answer_tokens);
   fmt::print("parameters {:.3f} B, trainable {:.3f} B (frozen: {}); weights {:.2f} GB + gradients {:.2f} GB + AdamW "
-             "moments {:.2f} GB = {:.2f} GB\n",
+             "moments {:.2f} GB{} = {:.2f} GB\n",
              total_parameters / 1e9, trainable_parameters / 1e9, fmt::join(train.frozen, ", "), weights_gb,
-             gradients_gb, moments_gb, weights_gb + gradients_gb + moments_gb);
+             gradients_gb, moments_gb,
+             o.shard_ranks > 1 ? fmt::format(" (rank 0's share of {} ranks)", o.shard_ranks) : std::string(),
+             weights_gb + gradients_gb + moments_gb);
 
   torch::Generator generator = at::detail::createCPUGenerator(o.seed);
   std::vector<StepTimes> steps;
@@ -151,7 +155,8 @@ int run_train_bench(const TrainBenchOptions& o) {
         {"config", o.config}, {"threads", torch::get_num_threads()}, {"llm_layers", c.vlm_config.llm.layers},
         {"llm_layers_full", full_layers}, {"batch_size", batch_size}, {"tokens", batch.input_ids.size(1)},
         {"tiles_per_frame", tiles_per_frame}, {"parameters", total_parameters},
-        {"trainable_parameters", trainable_parameters}, {"parameter_state_gb", weights_gb + gradients_gb + moments_gb},
+        {"trainable_parameters", trainable_parameters}, {"shard_ranks", o.shard_ranks},
+        {"moment_elements", optimizer.share_elements()}, {"parameter_state_gb", weights_gb + gradients_gb + moments_gb},
         {"step_s", best.total()}, {"forward_s", best.forward}, {"backward_s", best.backward},
         {"update_s", best.update}, {"steps", o.steps}, {"peak_rss_gb", rss_gb}};
     write_file_atomic(o.out, report.dump(2) + "\n");

@@ -1,7 +1,8 @@
 // `sgdrive bench train`: the time and memory of one SGDrive stage-1b training step with
 // random weights and a synthetic batch: forward (ViT, world-query encoder,
 // prefill under the structured mask, heads and the §7 loss), backward, gradient clipping and the
-// AdamW update, with the run config's freezing. Torch-free header: the CLI calls it without libtorch.
+// AdamW update, with the run config's freezing; with `shard_ranks` > 1, as rank 0 of a job that
+// shards AdamW's moments over that many ranks (train/sharded_adamw.h) holds them. Torch-free header: the CLI calls it without libtorch.
 //
 // The LLM's decoder layers all have one shape, so time and memory grow linearly in their number:
 // `llm_layers` runs a truncated stack (2 and 4, say) and the report's per-layer slope extends it to
@@ -22,6 +23,7 @@ struct TrainBenchOptions {
   int text_tokens = 460;        // prompt tokens that are neither image nor query rows (§2.5)
   int answer_tokens = 80;       // labelled assistant tokens (the trajectory text, §2.5)
   int llm_layers = 0;           // 0: the config's depth; N: the first N decoder layers only
+  int shard_ranks = 1;           // > 1: rank 0 of a job this large with the optimiser state sharded
   uint64_t seed = 0;
   std::string out;              // JSON report, optional
 };

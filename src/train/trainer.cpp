@@ -76,13 +76,6 @@ std::vector<torch::Tensor> apply_freezing(torch::nn::Module& model, const std::v
   return trainable;
 }
 
-torch::optim::AdamW make_optimizer(const TrainConfig& c, const std::vector<torch::Tensor>& params) {
-  return torch::optim::AdamW(params, torch::optim::AdamWOptions(c.lr)
-                                         .betas({c.beta1, c.beta2})
-                                         .eps(c.eps)
-                                         .weight_decay(c.weight_decay));
-}
-
 TrainSummary train_model(const TrainConfig& config, torch::nn::Module& model, int64_t num_samples,
                          const BatchLoss& loss, const TrainRun& run, const Evaluation& evaluate) {
   // A stage starts without gradients, as a resumed one does: one left by an earlier stage in this
@@ -91,7 +84,8 @@ TrainSummary train_model(const TrainConfig& config, torch::nn::Module& model, in
   for (torch::Tensor& p : model.parameters()) p.mutable_grad() = torch::Tensor();
   ProcessGroup& group = ProcessGroup::world();
   const std::vector<torch::Tensor> params = apply_freezing(model, config.frozen);
-  torch::optim::AdamW optimizer = make_optimizer(config, params);
+  const ParameterShare share = run.shard_optimizer ? ParameterShare{group.rank(), group.size()} : ParameterShare{};
+  ShardedAdamW optimizer(config, model, params, share);
   TrainSummary summary;
   summary.total_steps = config.total_steps(num_samples);
   TrainState state;
@@ -122,7 +116,7 @@ TrainSummary train_model(const TrainConfig& config, torch::nn::Module& model, in
   while (state.step < end_step) {
     const auto step_start = std::chrono::steady_clock::now();
     const double lr = learning_rate(config, state.step, summary.total_steps);
-    for (auto& param_group : optimizer.param_groups()) param_group.options().set_lr(lr);
+    optimizer.set_lr(lr);
     optimizer.zero_grad();
     double total = 0;
     std::map<std::string, double> terms;
@@ -149,6 +143,7 @@ TrainSummary train_model(const TrainConfig& config, torch::nn::Module& model, in
     }
     const double grad_norm = clip_gradients(params, config.grad_clip_norm);
     optimizer.step();
+    const ProcessGroup::Traffic shares = optimizer.share_updates(group);
     if (average) average->update(model);
     ++state.step;
     summary.final_loss = total;
@@ -162,6 +157,10 @@ TrainSummary train_model(const TrainConfig& config, torch::nn::Module& model, in
         row["allreduce_seconds"] = traffic.seconds;
         row["allreduce_bytes"] = traffic.bytes;
       }
+      if (run.shard_optimizer && group.size() > 1) {  // and the broadcast of the updated shares
+        row["broadcast_seconds"] = shares.seconds;
+        row["broadcast_bytes"] = shares.bytes;
+      }
       row["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - step_start).count();
       append_log(run, row);
     }
@@ -171,9 +170,10 @@ TrainSummary train_model(const TrainConfig& config, torch::nn::Module& model, in
       model.train();
     }
     if (state.step == end_step || (config.checkpoint_interval > 0 && state.step % config.checkpoint_interval == 0)) {
+      const OptimizerState moments = optimizer.gather_state(group);
       if (group.main())
         summary.checkpoint =
-            save_checkpoint(run.dir, model, optimizer, state, run.config_json, average ? &average->tensors() : nullptr);
+            save_checkpoint(run.dir, model, moments, state, run.config_json, average ? &average->tensors() : nullptr);
       group.barrier();  // no rank reads the run before its checkpoint is whole
     }
     progress.advance();

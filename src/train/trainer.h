@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "train/process_group.h"
+#include "train/sharded_adamw.h"
 #include "train/train_config.h"
 
 namespace sgdrive {
@@ -48,6 +49,10 @@ struct TrainRun {
   bool resume = false;
   std::string label = "train";
   int64_t stop_after = 0;   // > 0: stop (with a checkpoint) once this many steps are done
+  // In a distributed job, each rank keeps AdamW's moments for its share of the parameters only
+  // (ZeRO stage 1, train/sharded_adamw.h). The same steps either way; not part of the config, so a
+  // run may resume with or without it.
+  bool shard_optimizer = false;
 };
 
 struct TrainSummary {
@@ -65,8 +70,6 @@ double clip_gradients(const std::vector<torch::Tensor>& params, double max_norm)
 // Sets requires_grad = false on parameters whose name starts with a prefix of `frozen`; returns
 // the trainable ones. A prefix matching no parameter is an Error (a typo would train everything).
 std::vector<torch::Tensor> apply_freezing(torch::nn::Module& model, const std::vector<std::string>& frozen);
-
-torch::optim::AdamW make_optimizer(const TrainConfig& config, const std::vector<torch::Tensor>& params);
 
 // With config.ema_decay > 0 the run keeps a WeightAverage (checkpointed, resumed), and `model`
 // holds the average when train_model returns.

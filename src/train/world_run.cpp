@@ -92,7 +92,8 @@ StageReport train_stage(const std::string& name, const TrainConfig& train, SGDri
       if (t.defined()) terms.terms[key] = t;
     return terms;
   };
-  const TrainRun run{dir.string(), config_json, resume, "train world " + name, options.stop_after};
+  const TrainRun run{dir.string(), config_json, resume, "train world " + name, options.stop_after,
+                     options.shard_optimizer};
   const TrainSummary s = train_model(train, *model, int64_t(examples.size()), loss, run);
   return {int64_t(examples.size()), s.start_step, s.steps, s.total_steps, s.seconds, s.final_terms};
 }
@@ -168,7 +169,7 @@ StageReport pretrain_vision(const VisionPretrainingConfig& config, SGDrive& mode
     return LossTerms{l.total, {{"ce", l.ce}, {"l1", l.l1}}};
   };
   const TrainRun run{dir.string(), config_json, has_checkpoint(dir.string()), "train world vision",
-                     options.stop_after};
+                     options.stop_after, options.shard_optimizer};
   const TrainSummary s = train_model(config.train, pretrainer, int64_t(examples.size()), loss, run);
   if (eval_examples && s.steps == s.total_steps && ProcessGroup::world().main()) {
     pretrainer.eval();

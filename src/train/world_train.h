@@ -24,6 +24,7 @@ struct WorldTrainOptions {
   bool resume = false;
   int threads = 0;          // sample building threads (0 = all cores)
   int64_t stop_after = 0;   // > 0: stop after this many steps of the current stage (as if killed)
+  bool shard_optimizer = false;  // ZeRO stage 1 over the ranks of a distributed job (TrainRun)
   int64_t max_samples = 0;  // > 0: train on n scenes only, evenly spaced over the split (tests, over-fitting)
 };
 

@@ -21,7 +21,7 @@ DTYPES = {"F32": np.float32, "F64": np.float64, "I64": np.int64, "BF16": np.uint
 
 
 # Log columns that are not the run's results: timings and the distributed run's own traffic.
-SKIPPED = {"step", "seconds", "allreduce_seconds", "allreduce_bytes"}
+SKIPPED = {"step", "seconds", "allreduce_seconds", "allreduce_bytes", "broadcast_seconds", "broadcast_bytes"}
 
 
 def read_safetensors(path):

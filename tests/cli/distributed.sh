@@ -11,6 +11,8 @@
 # - evaluation on 2 ranks writes the 1-rank CSVs byte for byte (ego-mlp, sgdrive, human);
 # - stage-1 and stage-2 runs stopped on 2 ranks resume on 1 rank to the 1-rank run's result, and a
 #   stage-2 run stopped and resumed on 2 ranks is the uninterrupted one bit for bit;
+# - with --shard-optimizer (ZeRO stage 1) ego-mlp and stage 2 on 2 ranks are the unsharded 2-rank
+#   runs bit for bit, checkpoints included, and resume unsharded on 1 rank;
 # - a rank killed mid-run fails the job within the collective timeout, naming the rank;
 # - a batch that does not split over the ranks is a clear error.
 set -eu
@@ -36,6 +38,8 @@ SGDRIVE_QUIET=1 launch "${ego[@]}" --out "$tmp/ego2" >/dev/null 2>"$tmp/ego2.log
 grep -q "rank 1 of 2 joined the job" "$tmp/ego2.log"
 [ "$(wc -l <"$tmp/ego2/log.jsonl")" -eq 6 ] || { echo "rank 0 alone should log, once per step"; cat "$tmp/ego2/log.jsonl"; exit 1; }
 compare "$tmp/ego1" "$tmp/ego2"
+SGDRIVE_QUIET=1 launch "${ego[@]}" --out "$tmp/ego2z" --shard-optimizer >/dev/null 2>&1
+for f in model.safetensors optimizer.safetensors; do cmp "$tmp/ego2/step-00000006/$f" "$tmp/ego2z/step-00000006/$f"; done
 
 # Any launcher that sets torchrun's variables works, e.g. two ranks started by hand. (Debian's
 # torchrun, torch 1.13 on Python 3.11, fails before starting a rank: its elastic agent's Std flags.)
@@ -92,6 +96,19 @@ compare "$tmp/plan1" "$tmp/plan21"
 SGDRIVE_QUIET=1 launch "${planner[@]}" --out "$tmp/plan22" --stop-after 2 >/dev/null 2>&1
 SGDRIVE_QUIET=1 launch "${planner[@]}" --out "$tmp/plan22" --resume >/dev/null 2>&1
 cmp "$tmp/plan2/$(cat "$tmp/plan2/latest")/model.safetensors" "$tmp/plan22/$(cat "$tmp/plan22/latest")/model.safetensors"
+
+# With the optimiser state sharded (ZeRO stage 1): the unsharded 2-rank run bit for bit, its
+# checkpoint (AdamW's moments gathered whole) byte for byte; stopped sharded on 2 ranks, it resumes
+# unsharded on 1 rank to the unsharded 2 → 1 resume's bits.
+SGDRIVE_QUIET=1 launch "${planner[@]}" --out "$tmp/plan2z" --shard-optimizer >/dev/null 2>"$tmp/plan2z.log" ||
+  { cat "$tmp/plan2z.log"; exit 1; }
+for f in model.safetensors optimizer.safetensors state.json; do
+  cmp "$tmp/plan2/$(cat "$tmp/plan2/latest")/$f" "$tmp/plan2z/$(cat "$tmp/plan2z/latest")/$f"
+done
+grep -q '"broadcast_bytes"' "$tmp/plan2z/log.jsonl" || { echo "no broadcast traffic logged"; exit 1; }
+SGDRIVE_QUIET=1 launch "${planner[@]}" --out "$tmp/plan2z1" --shard-optimizer --stop-after 2 >/dev/null 2>&1
+SGDRIVE_QUIET=1 "$sgdrive" "${planner[@]}" --out "$tmp/plan2z1" --resume >/dev/null
+cmp "$tmp/plan21/$(cat "$tmp/plan21/latest")/model.safetensors" "$tmp/plan2z1/$(cat "$tmp/plan2z1/latest")/model.safetensors"
 
 # Stage 3 (DiffGRPO) from that planner: each rank rolls out and scores its own scenes; the chains
 # draw their noise as the whole batch's would.
