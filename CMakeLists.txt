@@ -53,10 +53,10 @@ sgdrive_library(sgdrive_geometry geometry sgdrive_common GEOS::geos_c)
 sgdrive_library(sgdrive_scene scene sgdrive_geometry SQLite::SQLite3)
 sgdrive_library(sgdrive_world world sgdrive_scene)
 sgdrive_library(sgdrive_metrics metrics sgdrive_scene)
-sgdrive_library(sgdrive_navsim navsim sgdrive_scene)  # NAVSIM / OpenScene formats (navsim.md §11)
+sgdrive_library(sgdrive_navsim navsim sgdrive_scene)  # NAVSIM / OpenScene formats (docs/reference/navsim.md §11)
 sgdrive_library(sgdrive_agents agents sgdrive_metrics sgdrive_navsim)  # navsim: submission pickles
 sgdrive_library(sgdrive_report report sgdrive_scene sgdrive_features PkgConfig::CAIRO)
-# Model inputs and training targets from a Scene (sgdrive.md §2, §6): torch-free.
+# Model inputs and training targets from a Scene (docs/reference/sgdrive.md §2, §6): torch-free.
 sgdrive_library(sgdrive_features features sgdrive_scene sgdrive_text)  # text: the InternVL system prompt
 # Text side of the VLM (tokenizer, prompt template): torch-free, so `sgdrive tokenize` and its tests
 # build fast.

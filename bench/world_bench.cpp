@@ -1,4 +1,4 @@
-// Throughput of the synthetic world's parts, one core each (world.md §7: navtest on 2 cores in
+// Throughput of the synthetic world's parts, one core each (docs/reference/world.md §7: navtest on 2 cores in
 // minutes). Run: cmake --build build --target bench_world && build/bench_world
 #include <benchmark/benchmark.h>
 

@@ -1,5 +1,5 @@
 // One interface for every planner (DESIGN.md agents/). An agent sees only what NAVSIM gives it
-// (navsim.md §1): 4 frames of ego status relative to the current pose, the driving command and the
+// (docs/reference/navsim.md §1): 4 frames of ego status relative to the current pose, the driving command and the
 // sensors it asked for. Agents that need more (the human replays the log, PDM-Closed reads the map
 // and the true agents) declare themselves privileged and get the whole Scene and its metric cache.
 #pragma once
@@ -16,7 +16,7 @@
 
 namespace sgdrive {
 
-// One history frame's ego status (navsim.md §1).
+// One history frame's ego status (docs/reference/navsim.md §1).
 struct AgentEgoStatus {
   SE2 pose;                     // rear axle relative to the current pose (identity at t = 0)
   Vec2 velocity;                // vehicle frame, as logged
@@ -34,7 +34,7 @@ struct AgentInput {
 
 // The non-privileged view of a scene: history frames only, the future never reaches the agent.
 // Poses, velocities and accelerations are rounded to float32, as NAVSIM's AgentInput holds them
-// (navsim.md §12).
+// (docs/reference/navsim.md §12).
 inline AgentInput agent_input(const Scene& scene) {
   auto f32_vec = [](Vec2 v) { return Vec2(as_float32(v.x), as_float32(v.y)); };
   require(int(scene.frames.size()) > Scene::kCurrentFrame, "scene {}: {} frames, no current frame",
@@ -59,10 +59,10 @@ class Agent {
   virtual std::string name() const = 0;
   // Sensors the evaluator loads for the history frames.
   virtual SensorRequest sensors() const { return SensorRequest::none(); }
-  // Privileged agents read the whole scene (future included) and its metric cache (navsim.md §8,
+  // Privileged agents read the whole scene (future included) and its metric cache (docs/reference/navsim.md §8,
   // with PDM-Closed's reference) through plan_privileged().
   virtual bool privileged() const { return false; }
-  // 8 poses at 0.5 s in the current ego frame (navsim.md §1). Must be thread-safe: the evaluator
+  // 8 poses at 0.5 s in the current ego frame (docs/reference/navsim.md §1). Must be thread-safe: the evaluator
   // plans many scenes at once.
   virtual Trajectory plan(const AgentInput& input) const = 0;
   virtual Trajectory plan_privileged(const Scene& scene, const MetricCache& cache) const {

@@ -8,7 +8,7 @@
 namespace sgdrive {
 
 namespace {
-// navsim.md §1: TrajectorySampling(time_horizon 4 s, interval 0.5 s) = 8 poses.
+// docs/reference/navsim.md §1: TrajectorySampling(time_horizon 4 s, interval 0.5 s) = 8 poses.
 constexpr int kNumPoses = 8;
 constexpr double kInterval_s = 0.5;
 }  // namespace

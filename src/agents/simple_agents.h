@@ -1,4 +1,4 @@
-// Reference agents without learning (navsim.md §10): the logged human trajectory and PDM-Closed
+// Reference agents without learning (docs/reference/navsim.md §10): the logged human trajectory and PDM-Closed
 // (both privileged) and NAVSIM's constant-velocity agent.
 #pragma once
 
@@ -26,7 +26,7 @@ class ConstantVelocityAgent : public Agent {
   Trajectory plan(const AgentInput& input) const override;
 };
 
-// NAVSIM's PDMClosedAgent (navsim.md §9): the metric cache's PDM-Closed reference trajectory
+// NAVSIM's PDMClosedAgent (docs/reference/navsim.md §9): the metric cache's PDM-Closed reference trajectory
 // (add_pdm_closed_reference must have filled it; an Error otherwise), sampled at its 0.5 s states
 // (indices 5, 10, ..., 40 of 0.1 s) in the current ego frame.
 // Privileged: it reads the map (route centerline, drivable area) and the current annotations of

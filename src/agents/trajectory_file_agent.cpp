@@ -15,7 +15,7 @@
 namespace sgdrive {
 namespace {
 
-constexpr int kPoses = 8;  // NAVSIM's default sampling: 4 s at 0.5 s (navsim.md §1)
+constexpr int kPoses = 8;  // NAVSIM's default sampling: 4 s at 0.5 s (docs/reference/navsim.md §1)
 
 // The token's error when its poses cannot be scored, else empty.
 std::string check_poses(const std::vector<SE2>& poses) {

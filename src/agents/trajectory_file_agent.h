@@ -1,6 +1,6 @@
 // Trajectories a user supplies from a planner written in any language: a file with 8 poses per
 // scene token, each (x, y, heading) of the rear axle in the current ego frame (x forward, y left;
-// metres, radians) at 0.5, 1.0, …, 4.0 s, as NAVSIM's `Trajectory` (navsim.md §1). Formats:
+// metres, radians) at 0.5, 1.0, …, 4.0 s, as NAVSIM's `Trajectory` (docs/reference/navsim.md §1). Formats:
 //   JSON      {"<token>": [[x, y, heading], … 8 poses], …}
 //   CSV long  header token,pose,x,y,heading — one row per pose, pose = 0 … 7
 //   CSV wide  header token,x_0,y_0,heading_0,…,x_7,y_7,heading_7 — one row per token

@@ -1,4 +1,4 @@
-// The paper's ablations (sgdrive.md §11) as the bench demo runs them: each switch retrains what it
+// The paper's ablations (docs/reference/sgdrive.md §11) as the bench demo runs them: each switch retrains what it
 // changes from the demo's own runs — stage 1 too for mask_mode, stage 2 alone for the planner's
 // switches — and the result is scored like the stage-2 agent (the paper's ablations are imitation
 // results, before RL).

@@ -1,5 +1,5 @@
 // sgdrive bench: throughput and latency figures (DESIGN.md). `bench vlm`: the InternVL3 network
-// with random weights; `bench plan`: one SGDrive inference frame, stage by stage (sgdrive.md §10);
+// with random weights; `bench plan`: one SGDrive inference frame, stage by stage (docs/reference/sgdrive.md §10);
 // `bench train`: one stage-1b training step, its time and memory.
 #include <memory>
 
@@ -39,7 +39,7 @@ void add_bench(CLI::App& app) {
   });
 
   auto plan = std::make_shared<PlanBenchOptions>();
-  cmd = bench->add_subcommand("plan", "One SGDrive inference frame with random weights on the CPU (sgdrive.md §10): "
+  cmd = bench->add_subcommand("plan", "One SGDrive inference frame with random weights on the CPU (docs/reference/sgdrive.md §10): "
                                       "ms and share of ViT, query encoder, prefill, query extraction, planner "
                                       "context and each DDIM step; token count, sgemm-bound estimate, peak RSS");
   cmd->add_option("--config", plan->config, "SGDrive config: tiny, sgdrive-2b or a JSON file")->capture_default_str();

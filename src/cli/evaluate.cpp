@@ -1,5 +1,5 @@
 // sgdrive evaluate: agent × split -> one CSV row per scene with NAVSIM's columns (v1.1 PDMS or
-// v2 EPDMS) and the summary (navsim.md §2, §6, §7): the benchmark number is the mean of the
+// v2 EPDMS) and the summary (docs/reference/navsim.md §2, §6, §7): the benchmark number is the mean of the
 // per-scene scores.
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>

@@ -1,4 +1,4 @@
-// sgdrive generate: synthetic towns and logs -> one dataset file (world.md).
+// sgdrive generate: synthetic towns and logs -> one dataset file (docs/reference/world.md).
 #include <fmt/format.h>
 
 #include "cli/commands.h"

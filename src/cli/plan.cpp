@@ -1,5 +1,5 @@
 // sgdrive plan: one scene → the agent's trajectory as JSON (8 poses at 0.5 s in the current ego
-// frame, navsim.md §1), for scripts and for looking at a single prediction.
+// frame, docs/reference/navsim.md §1), for scripts and for looking at a single prediction.
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 

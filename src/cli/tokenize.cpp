@@ -1,7 +1,7 @@
 // sgdrive tokenize: text <-> token ids with a tokenizer.json or a preset, and the reproducible
 // recipe of the tiny model's tokenizer (configs/tokenizer/tiny.json):
 //
-//   sgdrive tokenize corpus --out corpus.txt --text /work/shared/spec/sgdrive.md
+//   sgdrive tokenize corpus --out corpus.txt --text docs/reference/sgdrive.md
 //   sgdrive tokenize train --corpus corpus.txt --vocab-size 2048 --out configs/tokenizer/tiny.json
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -25,13 +25,13 @@ namespace {
 
 // ---------------------------------------------------------------------------------------------
 // The tokenizer corpus: the project's own text. A plausible rendering of the SGDrive prompt
-// (sgdrive.md §2.5: system message, history lines, command, [PT, ...] answer) with the world's
-// driving QA (world.md §6), then any text files given (the world's wording alone allows only ~600
+// (docs/reference/sgdrive.md §2.5: system message, history lines, command, [PT, ...] answer) with the world's
+// driving QA (docs/reference/world.md §6), then any text files given (the world's wording alone allows only ~600
 // merges; the SGDrive spec's prose fills the tiny vocabulary). It only has to give the tiny
 // tokenizer the right words and number shapes; the model's prompt builder lives with the features.
 
-constexpr int kHistory = 4;  // -t-3 .. -t-0 (sgdrive.md §2.5)
-constexpr int kFuture = 8;   // 8 waypoints at 0.5 s (sgdrive.md §2.6)
+constexpr int kHistory = 4;  // -t-3 .. -t-0 (docs/reference/sgdrive.md §2.5)
+constexpr int kFuture = 8;   // 8 waypoints at 0.5 s (docs/reference/sgdrive.md §2.6)
 
 const char* kSystemMessage =
     "You are a vehicle trajectory prediction model for autonomous driving. Your task is to predict the ego "
@@ -49,7 +49,7 @@ const char* kSystemMessage =
     "non-reactive 4-second simulation in which an LQR controller tracks the trajectory and the other actors "
     "replay their logged motion.";
 
-// sgdrive.md §2.5: signed with two decimals ("+1.23"), or "0.0" when |v| <= 0.01.
+// docs/reference/sgdrive.md §2.5: signed with two decimals ("+1.23"), or "0.0" when |v| <= 0.01.
 std::string format_number(double v) { return std::abs(v) <= 0.01 ? "0.0" : fmt::format("{:+.2f}", v); }
 
 std::string format_pose(const SE2& p) {

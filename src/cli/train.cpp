@@ -169,6 +169,10 @@ void add_train_rft(CLI::App& train) {
                   "log_prob_min_std, bc_weight}, reward_weights: {ego_progress, time_to_collision, comfort}}; default: the "
                   "stage-1 config's \"stage3\" section");
   cmd->add_option("--split", options->split, "Split to train on (the stage-2 run's cache-<split>)")->capture_default_str();
+  cmd->add_option("--eval-split", options->eval_split,
+                  "Held-out split whose PDMS is logged once an epoch (the stage-2 run's cache-<split>; skipped when "
+                  "it has none; '' for none)")
+      ->capture_default_str();
   cmd->add_flag("--resume", options->resume, "Continue the run in --out where it stopped");
   cmd->add_option("--threads", options->threads, "Metric caching and scoring threads (0 = all cores)")
       ->check(CLI::Range(0, 1024))

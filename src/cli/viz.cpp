@@ -60,7 +60,7 @@ void add_viz_prediction(CLI::App& viz) {
   auto request = std::make_shared<VizPredictionRequest>();
   CLI::App* prediction = viz.add_subcommand(
       "prediction",
-      "A stage-1 run's world heads on one scene, against ground truth (sgdrive.md §6), as bird's-eye views over the "
+      "A stage-1 run's world heads on one scene, against ground truth (docs/reference/sgdrive.md §6), as bird's-eye views over the "
       "occupancy grid, ego forward up. Panel t: occupancy (max over height; dark = predicted and true, red = missed, "
       "teal = false alarm), GT agents outlined and detected agents filled, GT goal and GT future path against the "
       "predicted goal. Panel t+n s (with dream queries): the future frame's occupancy and agents in its own ego frame. "

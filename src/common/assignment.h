@@ -1,5 +1,5 @@
 // Rectangular linear assignment (min-cost bipartite matching), the problem scipy's
-// linear_sum_assignment solves: the agent head's Hungarian matcher (sgdrive.md §6.2) pairs 50
+// linear_sum_assignment solves: the agent head's Hungarian matcher (docs/reference/sgdrive.md §6.2) pairs 50
 // predictions with the n ground-truth boxes of a sample.
 #pragma once
 

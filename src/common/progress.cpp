@@ -7,13 +7,19 @@
 #include <cstdio>
 #include <cstdlib>
 
+#include "common/rank_environment.h"
+
 namespace sgdrive {
 
-bool Progress::enabled() { return isatty(fileno(stderr)) && std::getenv("SGDRIVE_QUIET") == nullptr; }
+Progress::Mode Progress::mode() {
+  if (std::getenv("SGDRIVE_QUIET") != nullptr) return Mode::off;
+  if (rank_environment().rank != 0) return Mode::off;  // in a distributed job rank 0 shows the job's
+  return isatty(fileno(stderr)) ? Mode::terminal : Mode::lines;
+}
 
 Progress::Progress(std::string label, size_t total, std::string unit)
     : label_(std::move(label)), unit_(std::move(unit)), total_(total),
-      start_(std::chrono::steady_clock::now()), last_draw_(start_), enabled_(enabled()) {}
+      start_(std::chrono::steady_clock::now()), last_draw_(start_), mode_(mode()) {}
 
 Progress::~Progress() { finish(); }
 
@@ -23,10 +29,13 @@ double Progress::elapsed_seconds() const {
 
 void Progress::advance(size_t n) {
   done_ += n;
-  if (!enabled_) return;
+  if (mode_ == Mode::off) return;
   auto now = std::chrono::steady_clock::now();
   std::lock_guard<std::mutex> lock(mutex_);
-  if (now - last_draw_ < std::chrono::milliseconds(200) && done_ < total_) return;
+  if (finished_) return;
+  if (mode_ == Mode::terminal ? now - last_draw_ < std::chrono::milliseconds(200) && done_ < total_
+                              : now - last_draw_ < kLineInterval)
+    return;
   last_draw_ = now;
   draw(false);
 }
@@ -35,7 +44,7 @@ void Progress::finish() {
   std::lock_guard<std::mutex> lock(mutex_);
   if (finished_) return;
   finished_ = true;
-  if (enabled_) draw(true);
+  if (mode_ == Mode::terminal || (mode_ == Mode::lines && elapsed_seconds() >= kLineInterval.count())) draw(true);
 }
 
 void Progress::draw(bool final) {
@@ -43,10 +52,10 @@ void Progress::draw(bool final) {
   size_t done = done_;
   double rate = elapsed > 0 ? done / elapsed : 0.0;
   std::string eta = (rate > 0 && done < total_) ? format_duration((total_ - done) / rate) : "-";
-  std::fprintf(stderr, "\r\033[K%s  %zu/%zu %s  %.1f/s  %s %s", label_.c_str(), done, total_,
-               unit_.c_str(), rate, final ? "took" : "ETA",
+  std::fprintf(stderr, "%s%s  %zu/%zu %s  %.1f/s  %s %s", mode_ == Mode::terminal ? "\r\033[K" : "",
+               label_.c_str(), done, total_, unit_.c_str(), rate, final ? "took" : "ETA",
                final ? format_duration(elapsed).c_str() : eta.c_str());
-  if (final) std::fputc('\n', stderr);
+  if (final || mode_ == Mode::lines) std::fputc('\n', stderr);
   std::fflush(stderr);
 }
 

@@ -1,5 +1,8 @@
-// Progress of long work: "label  done/total  rate/s  ETA". Redrawn in place on a terminal,
-// silent otherwise (logs stay clean). Thread-safe: workers call advance() concurrently.
+// Progress of long work: "label  done/total unit  rate/s  ETA". Redrawn in place on a terminal;
+// when stderr is a file or a pipe (`scripts/demo > log 2>&1`), one line every kLineInterval, and
+// a last one, for work that runs that long (short work stays silent, so logs stay clean).
+// SGDRIVE_QUIET silences both; ranks other than 0 of a distributed job show none.
+// Thread-safe: workers call advance() concurrently.
 #pragma once
 
 #include <atomic>
@@ -22,8 +25,10 @@ class Progress {
   size_t done() const { return done_; }
   double elapsed_seconds() const;
 
-  // Whether progress is drawn at all (stderr is a terminal and SGDRIVE_QUIET is unset).
-  static bool enabled();
+  // How progress is shown: not at all (SGDRIVE_QUIET), redrawn on a terminal, or as lines.
+  enum class Mode { off, terminal, lines };
+  static Mode mode();
+  static constexpr std::chrono::seconds kLineInterval{10};
 
  private:
   void draw(bool final);
@@ -34,7 +39,7 @@ class Progress {
   std::chrono::steady_clock::time_point start_, last_draw_;
   std::mutex mutex_;
   bool finished_ = false;
-  bool enabled_;
+  Mode mode_;
 };
 
 // "1m05s", "3.2s" — used by progress and reports.

@@ -1,4 +1,4 @@
-// Safety-critical agents, the ground truth of SGDrive's agent queries (sgdrive.md §6.2): the
+// Safety-critical agents, the ground truth of SGDrive's agent queries (docs/reference/sgdrive.md §6.2): the
 // vehicles, pedestrians and bicycles in front of the ego, within the front camera's 60° and 32 m,
 // nearest first, as 7-d boxes in the annotated frame's ego frame.
 #pragma once

@@ -1,4 +1,4 @@
-// The ego-side model inputs of SGDrive (sgdrive.md §2.3, §2.4, §2.6): the 11-d vector the
+// The ego-side model inputs of SGDrive (docs/reference/sgdrive.md §2.3, §2.4, §2.6): the 11-d vector the
 // world-query encoder fuses, the 8-d status vector the DiT planner conditions on, the 4-pose
 // history, and the planner's [-1, 1] trajectory normalisation. Float32, as the tensors are.
 #pragma once

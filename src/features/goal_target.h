@@ -1,4 +1,4 @@
-// The short-term goal of SGDrive's goal query (sgdrive.md §6.3): the (x, y) of the last (8th, t+4 s)
+// The short-term goal of SGDrive's goal query (docs/reference/sgdrive.md §6.3): the (x, y) of the last (8th, t+4 s)
 // ground-truth waypoint in the current ego frame; no heading.
 #pragma once
 

@@ -1,4 +1,4 @@
-// The occupancy ground truth of SGDrive's scene queries (sgdrive.md §6.1): the frame's LiDAR
+// The occupancy ground truth of SGDrive's scene queries (docs/reference/sgdrive.md §6.1): the frame's LiDAR
 // voxelised into a binary grid ahead of the ego, then cleared outside a corridor around the
 // ground-truth future path (the paper's ego-motion-adaptive scene perception).
 #pragma once

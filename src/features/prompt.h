@@ -1,4 +1,4 @@
-// The text side of an SGDrive sample (sgdrive.md §2.5, §4.1): the system message, the user turn
+// The text side of an SGDrive sample (docs/reference/sgdrive.md §2.5, §4.1): the system message, the user turn
 // (image placeholders, the trajectory question, the <world>/<dream> query blocks) and the
 // assistant's trajectory answer, as plain strings in chat turns. Tokenising and the internvl2_5
 // chat template are src/text/'s job; `<image>` expands there to <img> + IMG_CONTEXT × n + </img>.
@@ -89,7 +89,7 @@ std::vector<ChatTurn> trajectory_conversation(const Trajectory& history, Driving
 // text-only prompt (§11 use_world_queries = none, and stage 1a).
 std::string strip_query_blocks(const std::string& user_prompt);
 
-// A QA pair of the frame as a chat for driving-QA adaptation (sgdrive.md §9.1): InternVL's default
+// A QA pair of the frame as a chat for driving-QA adaptation (docs/reference/sgdrive.md §9.1): InternVL's default
 // system message (the general chat the QA data uses, not the trajectory one), the user turn
 // `num_frames` × <image>, a newline and the question, and the answer.
 std::vector<ChatTurn> qa_conversation(const QAPair& qa, int num_frames);

@@ -1,4 +1,4 @@
-// One SGDrive stage-1 sample from a Scene (sgdrive.md §9.2): the model inputs (front-camera
+// One SGDrive stage-1 sample from a Scene (docs/reference/sgdrive.md §9.2): the model inputs (front-camera
 // frames, ego vectors, history, chat turns) and every training target (trajectory, occupancy and
 // safety-critical agents at t and t+n, goal, the frame's QA pairs). Torch-free: plain arrays for
 // the tensor code of model/ and train/ to wrap.

@@ -1,4 +1,4 @@
-// Figures of SGDrive's world heads against their targets on a split (sgdrive.md §6):
+// Figures of SGDrive's world heads against their targets on a split (docs/reference/sgdrive.md §6):
 // occupancy IoU at t and t+n, safety-critical agent detection, goal error; and the trivial
 // baselines (all-free occupancy, no detections, mean goal) expressed as predictions for the same code.
 //

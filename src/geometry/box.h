@@ -1,4 +1,4 @@
-// Oriented boxes: agent footprints and the ego vehicle (navsim.md §3.3 corner order).
+// Oriented boxes: agent footprints and the ego vehicle (docs/reference/navsim.md §3.3 corner order).
 #pragma once
 
 #include <array>

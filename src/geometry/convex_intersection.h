@@ -1,6 +1,6 @@
 // Whether two convex quadrilaterals intersect (closed sets: touching counts), and how far apart
 // they are, with GEOS's answers for the polygons of these rings (Shapely's intersects and
-// distance, navsim.md §9, §12) at a fraction of its cost. The scorer asks it of the ego footprint
+// distance, docs/reference/navsim.md §9, §12) at a fraction of its cost. The scorer asks it of the ego footprint
 // and every box near it, at every step of every proposal.
 #pragma once
 
@@ -24,7 +24,7 @@ QuadOverlap separating_axes(const Quad& a, const Quad& b);
 bool quads_intersect(const Quad& a, const Quad& b);
 
 // The distance between the polygons of two convex quads as GEOS computes it (Shapely's
-// a.distance(b), PDM-Closed's leader gap, navsim.md §9), bit for bit: for clearly disjoint quads
+// a.distance(b), PDM-Closed's leader gap, docs/reference/navsim.md §9), bit for bit: for clearly disjoint quads
 // the minimum of GEOS's segment-to-segment distances over the sixteen edge pairs, with a's edges
 // first, as GEOS's DistanceOp takes them; otherwise GEOS itself.
 double quad_distance(const Quad& a, const Quad& b);

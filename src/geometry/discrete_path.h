@@ -1,5 +1,5 @@
 // A path of poses (x, y, heading) as PDM-Closed holds its centerline and proposal paths
-// (navsim.md §9, NAVSIM's `PDMPath`): poses are interpolated linearly in arc length
+// (docs/reference/navsim.md §9, NAVSIM's `PDMPath`): poses are interpolated linearly in arc length
 // between vertices, the heading included (unwrapped over the whole path first), so a pose between
 // two vertices turns smoothly rather than taking its segment's direction.
 #pragma once

@@ -1,4 +1,4 @@
-// GEOS, the engine under Shapely, for the predicates NAVSIM's scorer relies on (navsim.md §4):
+// GEOS, the engine under Shapely, for the predicates NAVSIM's scorer relies on (docs/reference/navsim.md §4):
 // same edge cases as Shapely, e.g. a point on a polygon's boundary is not contained, and touching
 // polygons intersect. An RAII layer over the reentrant C API (geos_c.h, GEOS 3.11, *_r only).
 //
@@ -48,7 +48,7 @@ class Geometry {
 
   // Rings are given without the closing vertex (it is added); coordinates must be finite.
   static Geometry polygon(const Ring& shell, const std::vector<Ring>& holes = {});
-  // Ring FL -> RL -> RR -> FR -> FL (navsim.md §3.3), as NAVSIM builds agent and ego polygons.
+  // Ring FL -> RL -> RR -> FR -> FL (docs/reference/navsim.md §3.3), as NAVSIM builds agent and ego polygons.
   static Geometry from_box(const OrientedBox& box);
   static Geometry quad(const Quad& ring);  // the polygon of a four-vertex ring, e.g. box corners
   static Geometry rectangle(const Bounds& bounds);  // axis-aligned polygon
@@ -64,7 +64,7 @@ class Geometry {
   bool within(const Geometry& other) const;
   bool covers(const Geometry& other) const;
   bool touches(const Geometry& other) const;
-  // Strict interior: a point on the boundary is outside (navsim.md §4; polygon.contains(Point)).
+  // Strict interior: a point on the boundary is outside (docs/reference/navsim.md §4; polygon.contains(Point)).
   bool contains_point(Vec2 p) const;
 
   double distance(const Geometry& other) const;

@@ -41,7 +41,7 @@ class Polyline {
   PolylineProjection project(Vec2 p) const;
   PolylineProjection project_by_scan(Vec2 p) const;  // the plain linear scan, for reference
   // Whether p is within `radius` of the polyline, the distance computed as GEOS computes a point's
-  // distance to a linestring (Shapely's point.distance(line), navsim.md §6 LK): a query that stops
+  // distance to a linestring (Shapely's point.distance(line), docs/reference/navsim.md §6 LK): a query that stops
   // at the first segment near enough.
   bool within(Vec2 p, double radius) const;
 

@@ -6,7 +6,7 @@
 
 namespace sgdrive {
 
-// atan2(sin a, cos a): the angle in (-pi, pi] (navsim.md §0 wrap()).
+// atan2(sin a, cos a): the angle in (-pi, pi] (docs/reference/navsim.md §0 wrap()).
 inline double wrap_angle(double a) { return std::atan2(std::sin(a), std::cos(a)); }
 
 struct Vec2 {

@@ -1,4 +1,4 @@
-// NAVSIM's kinematic bicycle about the rear axle with first-order actuator lags (navsim.md §3.5).
+// NAVSIM's kinematic bicycle about the rear axle with first-order actuator lags (docs/reference/navsim.md §3.5).
 #pragma once
 
 #include "metrics/ego_state.h"

@@ -10,7 +10,7 @@
 namespace sgdrive {
 namespace {
 
-// navsim.md §4: each token stands for the object as first seen in the observation; its class,
+// docs/reference/navsim.md §4: each token stands for the object as first seen in the observation; its class,
 // velocity and heading then are what the classifiers use. Looked up per contact, not tabulated
 // per trajectory: contacts are rare and a table of every token cost more than the rest of NC.
 const WorldObject& first_seen_object(const Observation& observation, const std::string& token) {
@@ -31,7 +31,7 @@ void check_sizes(const std::vector<EgoState>& states, const PdmGeometry& geometr
           cache.observation.steps.size(), states.size());
 }
 
-// navsim.md §5 NC, rules 1-5 for one contact at step t: whether the ego is at fault.
+// docs/reference/navsim.md §5 NC, rules 1-5 for one contact at step t: whether the ego is at fault.
 bool ego_at_fault(const EgoState& state, const PdmStep& step, const OccupancyMap& occupancy,
                   size_t entry, const WorldObject& first) {
   constexpr double kStoppedSpeed = 0.05;  // m/s, rules 1 and 2

@@ -1,4 +1,4 @@
-// NAVSIM v1.1's collision sub-metrics (navsim.md §5): NC, no at-fault collision, and TTC, time to
+// NAVSIM v1.1's collision sub-metrics (docs/reference/navsim.md §5): NC, no at-fault collision, and TTC, time to
 // collision within bound, of one simulated proposal against the metric cache's observation.
 #pragma once
 

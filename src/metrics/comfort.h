@@ -1,4 +1,4 @@
-// NAVSIM's comfort metrics: v1.1 comfort C (navsim.md §5 C), and v2's history comfort HC and
+// NAVSIM's comfort metrics: v1.1 comfort C (docs/reference/navsim.md §5 C), and v2's history comfort HC and
 // two-frame extended comfort EC (§6): bound checks and frame-to-frame consistency of the
 // smoothed ego motion.
 #pragma once

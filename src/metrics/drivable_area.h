@@ -1,5 +1,5 @@
-// The drivable-area map of the metric cache (navsim.md §8 last paragraph) and the point queries
-// the scorer's geometry needs (navsim.md §4: MULTIPLE_LANES, NON_DRIVABLE, ONCOMING).
+// The drivable-area map of the metric cache (docs/reference/navsim.md §8 last paragraph) and the point queries
+// the scorer's geometry needs (docs/reference/navsim.md §4: MULTIPLE_LANES, NON_DRIVABLE, ONCOMING).
 #pragma once
 
 #include <vector>
@@ -11,7 +11,7 @@
 
 namespace sgdrive {
 
-// The five layers of NAVSIM's drivable-area map (navsim.md §4).
+// The five layers of NAVSIM's drivable-area map (docs/reference/navsim.md §4).
 enum class DrivableLayer { roadblock, lane, lane_connector, intersection, carpark_area };
 
 class DrivableAreaMap {
@@ -52,7 +52,7 @@ inline bool is_lane_layer(DrivableLayer layer) {
   return layer == DrivableLayer::lane || layer == DrivableLayer::lane_connector;
 }
 
-// The route's lanes and lane connectors as a map-layer-aware lookup (ONCOMING, navsim.md §4).
+// The route's lanes and lane connectors as a map-layer-aware lookup (ONCOMING, docs/reference/navsim.md §4).
 struct RouteLaneIds {
   std::vector<LaneGraphNode> lanes;  // route order
   bool contains(MapId id, bool is_connector) const;

@@ -13,7 +13,7 @@ double drivable_area_compliance(const PdmGeometry& geometry) {
 }
 
 double driving_direction_compliance(const PdmGeometry& geometry, NavsimVersion version) {
-  // navsim.md §5 DDC: a window of 11 step lengths (1 s at 0.1 s, the first step's length being 0)
+  // docs/reference/navsim.md §5 DDC: a window of 11 step lengths (1 s at 0.1 s, the first step's length being 0)
   // counted where ONCOMING; thresholds 2 m and 6 m on the largest window sum.
   constexpr size_t kWindow = 11;
   constexpr double kCompliantM = 2, kViolationM = 6;

@@ -1,4 +1,4 @@
-// NAVSIM v1.1's map-compliance sub-metrics (navsim.md §5): DAC, drivable area compliance, and DDC,
+// NAVSIM v1.1's map-compliance sub-metrics (docs/reference/navsim.md §5): DAC, drivable area compliance, and DDC,
 // driving direction compliance, from a proposal's per-step geometry (pdm_geometry).
 #pragma once
 

@@ -1,4 +1,4 @@
-// The simulated ego state of the NAVSIM scorer (navsim.md §3.2) and the angle convention of its
+// The simulated ego state of the NAVSIM scorer (docs/reference/navsim.md §3.2) and the angle convention of its
 // numpy code.
 #pragma once
 
@@ -7,7 +7,7 @@
 
 namespace sgdrive {
 
-// The 11-value state, in the order navsim.md §3.2 uses everywhere, plus its time stamp.
+// The 11-value state, in the order docs/reference/navsim.md §3.2 uses everywhere, plus its time stamp.
 // Pose is the rear axle in world coordinates; velocities and accelerations in the vehicle frame.
 struct EgoState {
   double x = 0, y = 0, heading = 0;
@@ -29,7 +29,7 @@ inline double principal_value(double angle) {
   return r - M_PI;
 }
 
-// v rounded to the nearest float32, as NAVSIM's float32 arrays hold it (navsim.md §12). Through a
+// v rounded to the nearest float32, as NAVSIM's float32 arrays hold it (docs/reference/navsim.md §12). Through a
 // volatile: GCC 12's SLP vectorizer drops a double -> float -> double round trip done on pairs of
 // values at -O2, returning v unrounded.
 inline double as_float32(double v) {

@@ -73,7 +73,7 @@ EpdmsEvaluation evaluate_epdms(const std::vector<EgoState>& states, const PdmGeo
 
 EpdmsResult score_proposals_epdms(const MetricCache& cache, const std::vector<Trajectory>& agent_trajectories,
                                   int threads, bool human_penalty_filter) {
-  require(cache.version == NavsimVersion::v2, "scene {}: EPDMS needs a v2 metric cache (navsim.md §12)", cache.token);
+  require(cache.version == NavsimVersion::v2, "scene {}: EPDMS needs a v2 metric cache (docs/reference/navsim.md §12)", cache.token);
   EpdmsResult result;
   result.token = cache.token;
   result.human_filter_applied = human_penalty_filter && !cache.human_trajectory.poses.empty();

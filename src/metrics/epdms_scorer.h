@@ -1,4 +1,4 @@
-// The NAVSIM v2 scorer (navsim.md §6, §7): agent trajectories of one scene -> simulated ego
+// The NAVSIM v2 scorer (docs/reference/navsim.md §6, §7): agent trajectories of one scene -> simulated ego
 // states -> NC, DAC, DDC, TLC, EP, TTC, LK, HC, the human false-positive filter and EPDMS; plus
 // the two-frame extended comfort EC, which couples consecutive frames of a log and is therefore
 // computed after all frames are scored (extended_comfort_per_frame).
@@ -17,7 +17,7 @@ namespace sgdrive {
 struct EpdmsProposal {
   EpdmsSubScores sub;                // after the human filter; EC NaN until set_extended_comfort
   // The scorer's `pdm_score` column: EC excluded (/14), and computed before the human filter, as
-  // NAVSIM writes it (navsim.md §12); `score` uses the filtered sub-scores.
+  // NAVSIM writes it (docs/reference/navsim.md §12); `score` uses the filtered sub-scores.
   double pdm_score = 0;
   double score = 0;                  // epdms_score(sub)
   std::vector<EgoState> simulated;   // the 41 simulated states EC compares across frames

@@ -9,7 +9,7 @@
 namespace sgdrive {
 namespace {
 
-// navsim.md §3.4 parameters.
+// docs/reference/navsim.md §3.4 parameters.
 constexpr double kDt = 0.1;
 constexpr int kHorizon = 10;
 constexpr double kQLongitudinal = 10, kRLongitudinal = 1;

@@ -1,4 +1,4 @@
-// NAVSIM's batched LQR tracker (navsim.md §3.4): fits speed and curvature profiles to the 41
+// NAVSIM's batched LQR tracker (docs/reference/navsim.md §3.4): fits speed and curvature profiles to the 41
 // reference poses once, then gives one (acceleration, steering rate) command per step.
 #pragma once
 

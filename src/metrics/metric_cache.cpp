@@ -7,7 +7,7 @@
 namespace sgdrive {
 
 namespace {
-constexpr double kDrivableAreaRadius = 100;  // navsim.md §8: the ±100 m square
+constexpr double kDrivableAreaRadius = 100;  // docs/reference/navsim.md §8: the ±100 m square
 }
 
 EgoStatus navsim_ego_status(const EgoStatus& logged) {

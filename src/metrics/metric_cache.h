@@ -1,4 +1,4 @@
-// The metric cache (navsim.md §8): everything the scorer needs about one scene, built once from
+// The metric cache (docs/reference/navsim.md §8): everything the scorer needs about one scene, built once from
 // the Scene — the ego's current state, the ground-truth observation, the drivable-area map, the
 // route's lanes, PDM-Closed's centerline and the human trajectory.
 #pragma once
@@ -39,7 +39,7 @@ struct MetricCache {
 // v2 also removes the objects overlapping the initial ego box from the observation (§6).
 MetricCache build_metric_cache(const Scene& scene, NavsimVersion version);
 
-// The ego status as NAVSIM's scene loader holds it (navsim.md §12): velocity and acceleration
+// The ego status as NAVSIM's scene loader holds it (docs/reference/navsim.md §12): velocity and acceleration
 // rounded to float32, the world pose kept in float64. Everything the scorer and PDM-Closed read of
 // the logged ego goes through it.
 EgoStatus navsim_ego_status(const EgoStatus& logged);

@@ -23,7 +23,7 @@ constexpr double kStepS = 0.1;
 constexpr int64_t kStepUs = 100000;
 constexpr int kSteps = kPdmClosedStates - 1;  // 50 IDM updates, 0.1 s each
 
-// navsim.md §9 "Proposals".
+// docs/reference/navsim.md §9 "Proposals".
 constexpr std::array<double, 3> kLateralOffsets = {0.0, -1.0, 1.0};
 constexpr std::array<double, 5> kSpeedFractions = {0.2, 0.4, 0.6, 0.8, 1.0};
 constexpr double kIdmMinGap = 1.0;        // s0, m
@@ -34,7 +34,7 @@ constexpr double kIdmExponent = 10;
 constexpr int kLeaderUpdateEvery = 2;     // leader search on even step indices only
 constexpr double kFallbackSpeedLimit = 15;  // m/s, when the starting lane has none
 
-// navsim.md §9 "PDM-Closed's own forecast".
+// docs/reference/navsim.md §9 "PDM-Closed's own forecast".
 constexpr double kForecastRadius = 100;
 constexpr int kForecastEvery = 2;         // one map per 0.2 s
 constexpr std::array<int, 4> kClassCaps = {50, 25, 10, 50};  // vehicles, pedestrians, bicycles, static

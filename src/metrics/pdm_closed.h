@@ -1,4 +1,4 @@
-// PDM-Closed, NAVSIM's reference planner (navsim.md §9), run once per scene at caching time: 15
+// PDM-Closed, NAVSIM's reference planner (docs/reference/navsim.md §9), run once per scene at caching time: 15
 // IDM proposals (3 lateral offsets × 5 target speeds) along the route centerline against its own
 // constant-velocity forecast, simulated and scored with the default scorer; the best one's
 // unsimulated states are the metric cache's reference trajectory (EP normalises against it, §5).
@@ -14,7 +14,7 @@
 
 namespace sgdrive {
 
-// The reference trajectory: 0..5 s at 0.1 s (navsim.md §8 `trajectory`).
+// The reference trajectory: 0..5 s at 0.1 s (docs/reference/navsim.md §8 `trajectory`).
 constexpr int kPdmClosedStates = 51;
 
 // What PDM-Closed sees of a scene's current frame (its route and centerline come from the metric

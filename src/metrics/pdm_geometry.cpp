@@ -14,7 +14,7 @@ bool is_area_layer(DrivableLayer layer) {
          layer == DrivableLayer::carpark_area;
 }
 
-// The six points of one step that the flags test (navsim.md §4), as bits of a mask: the four
+// The six points of one step that the flags test (docs/reference/navsim.md §4), as bits of a mask: the four
 // corners, the box centre and the rear axle.
 constexpr unsigned kCorners = 0b1111, kCenter = 1u << 4, kRearAxle = 1u << 5;
 
@@ -24,7 +24,7 @@ struct Containment {
   unsigned points;  // bits as above
 };
 
-// navsim.md §4 MULTIPLE_LANES: corners touch more than one lane polygon and no lane holds all four.
+// docs/reference/navsim.md §4 MULTIPLE_LANES: corners touch more than one lane polygon and no lane holds all four.
 bool in_multiple_lanes(const std::vector<Containment>& near) {
   int lanes_touched = 0;
   for (const Containment& c : near) {
@@ -35,7 +35,7 @@ bool in_multiple_lanes(const std::vector<Containment>& near) {
   return lanes_touched > 1;
 }
 
-// navsim.md §4 NON_DRIVABLE: some corner lies in no roadblock, intersection or car park.
+// docs/reference/navsim.md §4 NON_DRIVABLE: some corner lies in no roadblock, intersection or car park.
 bool off_drivable_area(const std::vector<Containment>& near) {
   unsigned covered = 0;
   for (const Containment& c : near)
@@ -43,7 +43,7 @@ bool off_drivable_area(const std::vector<Containment>& near) {
   return (covered & kCorners) != kCorners;
 }
 
-// navsim.md §4 ONCOMING: the centre is in no lane or lane connector of the route.
+// docs/reference/navsim.md §4 ONCOMING: the centre is in no lane or lane connector of the route.
 bool on_oncoming_lane(const std::vector<Containment>& near, const RouteLaneIds& route) {
   return std::none_of(near.begin(), near.end(), [&](const Containment& c) {
     return (c.points & kCenter) && is_lane_layer(c.polygon->layer) &&

@@ -1,4 +1,4 @@
-// The NAVSIM v1.1 PDM score (navsim.md §5 Aggregate, §7).
+// The NAVSIM v1.1 PDM score (docs/reference/navsim.md §5 Aggregate, §7).
 #pragma once
 
 #include <limits>
@@ -16,7 +16,7 @@ struct PdmSubScores {
 };
 
 // The weights of the weighted average (§5 Aggregate; DDC weighs 0 in v1.1). SGDrive's RL stage
-// rewards with EP 10, TTC 5, C 2 (sgdrive.md §9.4).
+// rewards with EP 10, TTC 5, C 2 (docs/reference/sgdrive.md §9.4).
 struct PdmWeights {
   double ego_progress = 5, time_to_collision = 5, comfort = 2;
 };

@@ -1,4 +1,4 @@
-// NAVSIM v1.1 ego progress EP (navsim.md §5 EP).
+// NAVSIM v1.1 ego progress EP (docs/reference/navsim.md §5 EP).
 #pragma once
 
 #include <vector>

@@ -1,4 +1,4 @@
-// Point-in-polygon as GEOS decides it (navsim.md §4: Shapely's polygon.contains(Point), strict
+// Point-in-polygon as GEOS decides it (docs/reference/navsim.md §4: Shapely's polygon.contains(Point), strict
 // interior), in plain doubles and without building GEOS geometries: GEOS's ray-crossing rule
 // (RayCrossingCounter) with the floating-point filter of its orientation predicate. Where the
 // filter cannot decide — the point lies within rounding of an edge's line, where GEOS switches to

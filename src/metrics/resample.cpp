@@ -7,7 +7,7 @@
 namespace sgdrive {
 namespace {
 
-// NAVSIM's time stamps: int((offset_s + t0_s)·1e6) with t0_s = t0_us·1e-6 (navsim.md §3.1 step 2);
+// NAVSIM's time stamps: int((offset_s + t0_s)·1e6) with t0_s = t0_us·1e-6 (docs/reference/navsim.md §3.1 step 2);
 // Python's int() truncates toward zero, as the cast does.
 int64_t offset_time_us(double offset_s, int64_t t0_us) {
   return static_cast<int64_t>((offset_s + static_cast<double>(t0_us) * 1e-6) * 1e6);

@@ -1,4 +1,4 @@
-// From a submitted trajectory to the 41 reference states the tracker follows (navsim.md §3.1).
+// From a submitted trajectory to the 41 reference states the tracker follows (docs/reference/navsim.md §3.1).
 #pragma once
 
 #include <vector>
@@ -8,12 +8,12 @@
 
 namespace sgdrive {
 
-// Simulation sampling (navsim.md §3.1/§3.4): 41 states, 0..4 s at 0.1 s.
+// Simulation sampling (docs/reference/navsim.md §3.1/§3.4): 41 states, 0..4 s at 0.1 s.
 constexpr int kNumSimulationStates = 41;
 constexpr double kSimulationInterval_s = 0.1;
 
 // Samples time-ordered knots at int((j·0.1 + t0_s)·1e6) µs, j = 0..40, clipped to the knots' time
-// span: linear in time, heading unwrapped over the knots and wrapped back (navsim.md §3.1 step 3).
+// span: linear in time, heading unwrapped over the knots and wrapped back (docs/reference/navsim.md §3.1 step 3).
 // Also serves the PDM-Closed reference stored in the metric cache (§3.1 step 4).
 std::vector<EgoState> interpolate_states(const std::vector<EgoState>& knots, int64_t t0_us);
 

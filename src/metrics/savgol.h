@@ -1,5 +1,5 @@
 // scipy.signal.savgol_filter / savgol_coeffs, reproduced for NAVSIM's comfort metrics
-// (navsim.md §5 C). Only what the scorer uses: 1-D signals and the default mode "interp".
+// (docs/reference/navsim.md §5 C). Only what the scorer uses: 1-D signals and the default mode "interp".
 #pragma once
 
 #include <vector>

@@ -1,4 +1,4 @@
-// The end-to-end NAVSIM v1.1 scorer (navsim.md §2–§5, §7): agent trajectories of one scene ->
+// The end-to-end NAVSIM v1.1 scorer (docs/reference/navsim.md §2–§5, §7): agent trajectories of one scene ->
 // simulated ego states -> NC, DAC, DDC, TTC, EP, C and the PDM score, batched with PDM-Closed's
 // reference as NAVSIM batches them (index 0 = PDM-Closed, then the agent's proposals).
 #pragma once
@@ -26,7 +26,7 @@ struct PdmResult {
   std::vector<ProposalScore> proposals;  // one per agent trajectory, in order
 };
 
-// What a submitted trajectory must look like (navsim.md §1: 8 poses at 0.5 s). NAVSIM scores any
+// What a submitted trajectory must look like (docs/reference/navsim.md §1: 8 poses at 0.5 s). NAVSIM scores any
 // finite pose, however absurd (it fails DAC or NC, and counts); so does this scorer, up to
 // kMaxPoseDistance_m from the ego, a bound on the arithmetic rather than on the planner.
 constexpr int kTrajectoryPoses = 8;

@@ -1,4 +1,4 @@
-// Closed-loop simulation of proposals: LQR tracker + kinematic bicycle (navsim.md §3.4–§3.5).
+// Closed-loop simulation of proposals: LQR tracker + kinematic bicycle (docs/reference/navsim.md §3.4–§3.5).
 #pragma once
 
 #include <vector>

@@ -1,4 +1,4 @@
-// NAVSIM's EgoStatusMLP baseline (navsim.md §10; navsim/agents/ego_status_mlp_agent.py): the
+// NAVSIM's EgoStatusMLP baseline (docs/reference/navsim.md §10; navsim/agents/ego_status_mlp_agent.py): the
 // current frame's ego status only — velocity (2), acceleration (2), driving command one-hot (4) —
 // through Linear(8, h) ReLU Linear(h, h) ReLU Linear(h, h) ReLU Linear(h, poses·3), read as the
 // future poses (x, y, heading) in the current ego frame. NAVSIM normalises neither the input nor
@@ -13,7 +13,7 @@ namespace sgdrive {
 
 struct EgoMlpConfig {
   int hidden_dim = 512;  // NAVSIM's hidden_layer_dim
-  int num_poses = 8;     // 4 s at 0.5 s (navsim.md §1)
+  int num_poses = 8;     // 4 s at 0.5 s (docs/reference/navsim.md §1)
 };
 void read_config(ConfigReader& reader, EgoMlpConfig& config);
 

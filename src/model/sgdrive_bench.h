@@ -1,4 +1,4 @@
-// `sgdrive bench plan`: the latency of one SGDrive inference frame (sgdrive.md §10) with random
+// `sgdrive bench plan`: the latency of one SGDrive inference frame (docs/reference/sgdrive.md §10) with random
 // weights, stage by stage: ViT + projector, token embedding, world-query encoder, attention mask,
 // LLM prefill, query extraction, planner context (E and the cross-attention K/V, once per frame)
 // and the DDIM steps. Torch-free header: the CLI calls it without including libtorch.

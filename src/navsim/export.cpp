@@ -90,7 +90,7 @@ void write_log(const Log& log, const std::string& split, const Part& part, bool 
 }
 
 // All four locations, with an empty map where the part has none: nuPlan's GPKGMapsDB opens every
-// location's lane connectors when it starts (navsim.md §11.2).
+// location's lane connectors when it starts (docs/reference/navsim.md §11.2).
 void write_maps(const Dataset& data, const Part& part) {
   const fs::path root = part.dir / "maps";
   nlohmann::json index = nlohmann::json::object();

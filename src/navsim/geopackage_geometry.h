@@ -1,4 +1,4 @@
-// Geometry blobs of a GeoPackage (nuPlan's map.gpkg, navsim.md §11.2): the GeoPackage binary
+// Geometry blobs of a GeoPackage (nuPlan's map.gpkg, docs/reference/navsim.md §11.2): the GeoPackage binary
 // header (magic "GP", version, flags, SRS id, optional envelope) followed by well-known binary
 // (WKB: points, line strings, polygons and their multi- forms; ISO Z, M and ZM variants are read
 // and their extra ordinates dropped). Every count is checked against the bytes that remain, so a

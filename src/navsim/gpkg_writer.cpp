@@ -215,7 +215,7 @@ void write_layers(SqliteConnection& db, const Map& map, int srs) {
       w.row().bind(int64_t(b.id)).bind_blob(geom).bind(int64_t(b.type)).run();
     }
   }
-  // Layers nuPlan's drivable area reads; sgdrive's scorer builds its own (navsim.md §8).
+  // Layers nuPlan's drivable area reads; sgdrive's scorer builds its own (docs/reference/navsim.md §8).
   LayerWriter(db, "road_segments", "POLYGON", "", srs);
   LayerWriter(db, "generic_drivable_areas", "POLYGON", "", srs);
 }

@@ -1,4 +1,4 @@
-// Writes sgdrive's Map as a nuPlan GeoPackage (navsim.md §11.2) that nuPlan's GPKGMapsDB and
+// Writes sgdrive's Map as a nuPlan GeoPackage (docs/reference/navsim.md §11.2) that nuPlan's GPKGMapsDB and
 // sgdrive's own reader (nuplan_map.h) load: the layer and column names nuPlan reads, geometry as
 // GeoPackage headers + little-endian WKB, every layer in the one UTM system that the `meta` table
 // names, and the layers nuPlan requires even where sgdrive has nothing for them (road segments,

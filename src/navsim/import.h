@@ -1,6 +1,6 @@
 // A NAVSIM download -> one sgdrive data set (scene/dataset.h), so that every command runs on real
 // data: the split's OpenScene log pickles, the nuPlan maps they drive on, the scenes NAVSIM's
-// scene filter selects (navsim.md §2), and optionally the sensors those scenes' agents see.
+// scene filter selects (docs/reference/navsim.md §2), and optionally the sensors those scenes' agents see.
 //
 // Logs stream through a few at a time (memory holds the maps and a handful of logs, not the
 // split). Sensors are copied into the data set, not referenced: a data set is one self-contained

@@ -1,4 +1,4 @@
-// The coordinate systems of nuPlan's GeoPackage maps (navsim.md §11.2): nuPlan's reader converts
+// The coordinate systems of nuPlan's GeoPackage maps (docs/reference/navsim.md §11.2): nuPlan's reader converts
 // every layer from the CRS it is stored in to the UTM zone the `meta` table names
 // (projectedCoordSystem). sgdrive understands the two systems such a file can sensibly hold:
 // WGS 84 longitude/latitude (EPSG:4326) and WGS 84 / UTM zones (EPSG:326zz north, 327zz south),

@@ -1,4 +1,4 @@
-// nuPlan's HD maps (navsim.md §11.2): one GeoPackage per location, found through the maps root as
+// nuPlan's HD maps (docs/reference/navsim.md §11.2): one GeoPackage per location, found through the maps root as
 // nuPlan's GPKGMapsDB finds it (MAPS_ROOT/<version>.json names each location's version, the file is
 // MAPS_ROOT/<location>/<version>/map.gpkg), read layer by layer into sgdrive's Map with every
 // layer converted to the UTM zone of the `meta` table's projectedCoordSystem.

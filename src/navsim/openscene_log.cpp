@@ -91,7 +91,7 @@ MapId parse_id(const std::string& text, const std::string& what) {
   return v;
 }
 
-// NAVSIM maps a bare "las_vegas" to the Las Vegas strip (navsim.md §11.1).
+// NAVSIM maps a bare "las_vegas" to the Las Vegas strip (docs/reference/navsim.md §11.1).
 std::string map_location(const std::string& name, const std::string& what) {
   if (name == "las_vegas") return kNuplanLocations[0];
   for (const char* location : kNuplanLocations)

@@ -1,4 +1,4 @@
-// OpenScene's log pickles (navsim.md §11.1): one file per nuPlan log, a list of 2 Hz frame dicts,
+// OpenScene's log pickles (docs/reference/navsim.md §11.1): one file per nuPlan log, a list of 2 Hz frame dicts,
 // read into sgdrive's Log as NAVSIM's scene loader reads them (navsim/common/dataclasses.py):
 // ego pose = ego2global translation x, y and the yaw of the ego2global quaternion as pyquaternion
 // computes it; velocity and acceleration = ego_dynamic_state[0:2] and [2:4]; boxes, names,

@@ -1,4 +1,4 @@
-// Writes a Log as an OpenScene log pickle (navsim.md §11.1) that NAVSIM's scene loader and
+// Writes a Log as an OpenScene log pickle (docs/reference/navsim.md §11.1) that NAVSIM's scene loader and
 // sgdrive's reader (openscene_log.h) load: the keys, types and numpy arrays OpenScene writes,
 // with values chosen so that reading them back gives the Log's own numbers bit for bit (the
 // quaternion of each heading is searched until pyquaternion's yaw returns that very heading).

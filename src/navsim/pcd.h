@@ -1,5 +1,5 @@
 // Point Cloud Data files as nuPlan's PointCloud reads OpenScene's merged LiDAR sweeps
-// (`sensor_blobs/<split>/<log>/MergedPointCloud/<token>.pcd`, navsim.md §11.1): a text header
+// (`sensor_blobs/<split>/<log>/MergedPointCloud/<token>.pcd`, docs/reference/navsim.md §11.1): a text header
 // (VERSION, FIELDS, SIZE, TYPE, COUNT, WIDTH, HEIGHT, VIEWPOINT, POINTS, DATA; `#` lines are
 // comments) and binary rows of the fields. As there, every COUNT is 1, DATA is binary, and bytes
 // after the last row are ignored. A header that disagrees with itself or with the bytes that

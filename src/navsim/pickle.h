@@ -1,6 +1,6 @@
-// A restricted unpickler for OpenScene's log pickles (navsim.md §11.1): pickle protocols 2 to 5,
+// A restricted unpickler for OpenScene's log pickles (docs/reference/navsim.md §11.1): pickle protocols 2 to 5,
 // Python's containers and scalars, and numpy arrays, dtypes and scalars as numpy (1.x and 2.x)
-// pickles them, and the two dataclasses of NAVSIM's submission pickles (navsim.md §1: Trajectory and
+// pickles them, and the two dataclasses of NAVSIM's submission pickles (docs/reference/navsim.md §1: Trajectory and
 // its TrajectorySampling, read as an object: class name and __dict__). It never runs code: a global
 // other than these and `_codecs.encode`, an opcode outside the set these files use, or an
 // inconsistency is an Error

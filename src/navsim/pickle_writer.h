@@ -1,5 +1,5 @@
 // Writes pickles that Python's pickle and numpy read as OpenScene's and NAVSIM's own files
-// (navsim.md §1, §11.1): protocol 4 opcodes for dicts, lists, tuples, str, bytes, int, float,
+// (docs/reference/navsim.md §1, §11.1): protocol 4 opcodes for dicts, lists, tuples, str, bytes, int, float,
 // bool and None; numpy arrays as numpy 1.x pickles them (numpy.core.multiarray._reconstruct plus a
 // state of shape, dtype and raw little-endian data, which numpy 2 reads too); and plain Python
 // objects (dataclasses) as copyreg pickles them: class, NEWOBJ, then their __dict__.

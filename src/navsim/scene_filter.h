@@ -1,5 +1,5 @@
 // NAVSIM's scene filters (navsim/common/dataclasses.py SceneFilter; the yamls under the devkit's
-// config/common/train_test_split/scene_filter/), and the windowing they drive (navsim.md §2):
+// config/common/train_test_split/scene_filter/), and the windowing they drive (docs/reference/navsim.md §2):
 // windows of num_history_frames + num_future_frames frames start every frame_interval frames
 // from frame 0 of each log (null: non-overlapping), short windows are dropped, with has_route
 // windows whose current frame has no roadblock ids are dropped, then the token list filters, and

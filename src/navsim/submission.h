@@ -1,4 +1,4 @@
-// NAVSIM's leaderboard submissions (navsim.md §1): the pickle the devkit's
+// NAVSIM's leaderboard submissions (docs/reference/navsim.md §1): the pickle the devkit's
 // run_create_submission_pickle.py writes and run_pdm_score_from_submission.py and the hosted
 // leaderboard read, a dict of the team's details and
 //   first_stage_predictions:  [{token: Trajectory}]

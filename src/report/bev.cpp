@@ -58,7 +58,7 @@ constexpr uint32_t kArrow = 0x333333;
 constexpr double kVelocityArrowS = 1.0;   // arrow = where the agent is in 1 s at its current velocity
 constexpr double kMovingSpeed = 0.5;      // m/s; slower agents get no arrow (it would be a dot)
 constexpr double kTrafficLightLength = 4;  // m of the connector's start painted in the light's colour
-constexpr int kFuturePoses = 8;            // navsim.md §1: the 4 s future the scorer uses
+constexpr int kFuturePoses = 8;            // docs/reference/navsim.md §1: the 4 s future the scorer uses
 
 // Size of text and lines relative to a 640 px figure, with a floor that keeps small ones legible.
 double ui_scale(int size_px) { return std::max(0.8, size_px / 640.0); }

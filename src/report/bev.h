@@ -1,5 +1,6 @@
-// Bird's-eye-view figures of scenes (world.md §6, issue: `sgdrive viz scene`): map layers, route,
-// agents with class and heading, traffic lights, ego history and future, beside the front camera.
+// Bird's-eye-view figures of scenes (docs/reference/world.md §6, `sgdrive viz scene`): map layers,
+// route, agents with class and heading, traffic lights, ego history and future, beside the front
+// camera.
 #pragma once
 
 #include <cstdint>

@@ -13,9 +13,9 @@
 namespace sgdrive {
 namespace {
 
-// summary["mean"] columns of `sgdrive evaluate` (navsim.md §6, §7) and their names in the NAVSIM
+// summary["mean"] columns of `sgdrive evaluate` (docs/reference/navsim.md §6, §7) and their names in the NAVSIM
 // papers' tables; "score" is PDMS or EPDMS by the summary's metric. The v2 scorer's own pdm_score
-// column is EPDMS without EC and before the human filter (navsim.md §7, §12), so it keeps its name.
+// column is EPDMS without EC and before the human filter (docs/reference/navsim.md §7, §12), so it keeps its name.
 const std::vector<std::pair<std::string, std::string>> kScoreColumns = {
     {"no_at_fault_collisions", "NC"},
     {"drivable_area_compliance", "DAC"},

@@ -59,6 +59,7 @@ Range widened_to_ticks(Range r, bool log_y) {
 void check(const std::vector<PlotSeries>& series, const PlotOptions& o) {
   require(o.width >= kMinSize && o.width <= kMaxSize && o.height >= kMinSize && o.height <= kMaxSize,
           "plot '{}': size {}x{} is out of range [{}, {}]", o.title, o.width, o.height, kMinSize, kMaxSize);
+  require(o.smoothing >= 0 && o.smoothing < 1, "plot '{}': smoothing {} is not in [0, 1)", o.title, o.smoothing);
   for (const PlotSeries& s : series)
     require(s.x.size() == s.y.size(), "plot '{}': series '{}' has {} x and {} y values", o.title, s.label, s.x.size(),
             s.y.size());
@@ -119,7 +120,43 @@ void draw_series(cairo_t* cr, const PlotFrame& f, const PlotOptions& o, const Pl
   flush();
 }
 
+// `rgb` mixed with white: the light line under a smoothed one.
+uint32_t lightened(uint32_t rgb, double white) {
+  uint32_t out = 0;
+  for (int shift : {16, 8, 0}) {
+    const double c = (rgb >> shift) & 0xff;
+    out |= uint32_t(std::lround(c + (255 - c) * white)) << shift;
+  }
+  return out;
+}
+
+PlotSeries smoothed(const PlotSeries& s, const PlotOptions& o) {
+  PlotSeries out = s;
+  std::vector<double> axis(s.y.size());
+  for (size_t i = 0; i < s.y.size(); ++i)
+    axis[i] = drawable(o, s.x[i], s.y[i]) ? axis_y(o, s.y[i]) : std::numeric_limits<double>::quiet_NaN();
+  const std::vector<double> average = exponential_moving_average(axis, o.smoothing);
+  for (size_t i = 0; i < s.y.size(); ++i) out.y[i] = o.log_y ? std::pow(10, average[i]) : average[i];
+  return out;
+}
+
 }  // namespace
+
+std::vector<double> exponential_moving_average(const std::vector<double>& values, double weight) {
+  require(weight >= 0 && weight < 1, "smoothing weight {} is not in [0, 1)", weight);
+  std::vector<double> out(values.size());
+  double m = 0, debias = 1;
+  for (size_t i = 0; i < values.size(); ++i) {
+    if (!std::isfinite(values[i])) {
+      out[i] = values[i];
+      continue;
+    }
+    m = weight * m + (1 - weight) * values[i];
+    debias *= weight;
+    out[i] = m / (1 - debias);
+  }
+  return out;
+}
 
 Vec2 PlotFrame::px(double x, double y) const {
   double v = log_y ? std::log10(y) : y;
@@ -162,7 +199,14 @@ Image plot_lines(const std::vector<PlotSeries>& series, const PlotOptions& optio
   cairo_save(cr);
   cairo_rectangle(cr, f.left, f.top, f.right - f.left, f.bottom - f.top);
   cairo_clip(cr);
-  for (size_t i = 0; i < series.size(); ++i) draw_series(cr, f, options, series[i], series_color(i), ui);
+  for (size_t i = 0; i < series.size(); ++i) {
+    if (options.smoothing > 0) {
+      draw_series(cr, f, options, series[i], lightened(series_color(i), 0.65), ui);
+      draw_series(cr, f, options, smoothed(series[i], options), series_color(i), ui);
+    } else {
+      draw_series(cr, f, options, series[i], series_color(i), ui);
+    }
+  }
   cairo_restore(cr);
   // Bottom left inside the axes: where falling training curves leave room.
   std::vector<LegendEntry> entries;

@@ -20,7 +20,16 @@ struct PlotOptions {
   std::string title, x_label, y_label;
   bool log_y = false;
   int width = 640, height = 400;
+  // In [0, 1): > 0 draws each series as its exponential moving average with this weight
+  // (exponential_moving_average; on a log axis of the logarithms), over the raw values in a light
+  // line of the same hue. Noisy training curves read better so (TensorBoard's smoothing).
+  double smoothing = 0;
 };
+
+// The bias-corrected exponential moving average (TensorBoard's smoothing): m_i = w·m_{i-1} +
+// (1 − w)·v_i from m = 0, divided by 1 − w^(i+1). Non-finite values are passed over (they stay
+// non-finite) and do not enter the average.
+std::vector<double> exponential_moving_average(const std::vector<double>& values, double weight);
 
 // Where the data lands: the axes box in pixels and the data ranges it spans (y in log10 units
 // on a log axis). x spans the data; y is widened to whole ticks (whole decades on a log axis).

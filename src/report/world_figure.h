@@ -16,7 +16,7 @@
 
 namespace sgdrive {
 
-// One time step, everything in that frame's ego frame (sgdrive.md §6.1, §6.2: the t+n targets
+// One time step, everything in that frame's ego frame (docs/reference/sgdrive.md §6.1, §6.2: the t+n targets
 // live in the future frame's own ego frame, the goal and trajectories in the current one).
 struct WorldFigurePanel {
   std::string label;                                  // e.g. "t", "t+1 s"

@@ -1,4 +1,4 @@
-// The ego vehicle: nuPlan's "pacifica" parameters (navsim.md §3.3), shared by the world's expert,
+// The ego vehicle: nuPlan's "pacifica" parameters (docs/reference/navsim.md §3.3), shared by the world's expert,
 // the sensors' mounting and the scorer's footprint.
 #pragma once
 

@@ -1,4 +1,4 @@
-// Logs and frames as OpenScene records them (navsim.md §11.1): 2 Hz frames with the ego pose,
+// Logs and frames as OpenScene records them (docs/reference/navsim.md §11.1): 2 Hz frames with the ego pose,
 // dynamics, driving command, agent boxes in the frame's ego frame, traffic lights, the route and
 // (optionally loaded) sensor data.
 #pragma once
@@ -15,7 +15,7 @@
 
 namespace sgdrive {
 
-// NAVSIM's class names (navsim.md §8), in this order.
+// NAVSIM's class names (docs/reference/navsim.md §8), in this order.
 enum class AgentClass : uint8_t { vehicle, pedestrian, bicycle, traffic_cone, barrier, czone_sign, generic_object };
 constexpr int kNumAgentClasses = 7;
 const char* to_string(AgentClass c);
@@ -45,7 +45,7 @@ struct TrafficLightStatus {
   bool is_red() const { return state == TrafficLightState::red; }  // NAVSIM: non-red = green
 };
 
-// OpenScene's one-hot order: left, forward, right, unknown (navsim.md §1).
+// OpenScene's one-hot order: left, forward, right, unknown (docs/reference/navsim.md §1).
 enum class DrivingCommand : uint8_t { left = 0, forward = 1, right = 2, unknown = 3 };
 const char* to_string(DrivingCommand c);
 inline std::array<float, 4> one_hot(DrivingCommand c) {
@@ -101,7 +101,7 @@ struct SensorData {
   bool empty() const { return cameras.empty() && !lidar; }
 };
 
-// Question-answer pairs about a frame (world.md §6); category: perception, prediction, planning.
+// Question-answer pairs about a frame (docs/reference/world.md §6); category: perception, prediction, planning.
 struct QAPair {
   std::string category, question, answer;
 };

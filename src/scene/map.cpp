@@ -174,7 +174,7 @@ Bounds Map::bounds() const {
 // ---- spatial index -------------------------------------------------------------------------
 
 // Objects of one layer with a polygon: an STRtree over their bounds for the candidates, prepared
-// GEOS polygons for the exact test (the same predicates as Shapely, navsim.md §4).
+// GEOS polygons for the exact test (the same predicates as Shapely, docs/reference/navsim.md §4).
 struct Map::LayerIndex {
   std::once_flag built;
   STRtree tree;

@@ -1,4 +1,4 @@
-// The HD map with nuPlan's layers (navsim.md §11.2), one model for simworld towns and imported
+// The HD map with nuPlan's layers (docs/reference/navsim.md §11.2), one model for simworld towns and imported
 // nuPlan GeoPackages. Objects carry integer ids (nuPlan fids); ids are unique within a layer.
 // The road graph: lane -> lane connectors (lane.successors) -> lane (connector.entry_lane).
 #pragma once
@@ -135,10 +135,10 @@ class Map {
   size_t size(MapLayer layer) const;
 
   // Ids of the objects whose polygon intersects the axis-aligned square of half-size `radius`
-  // around p (nuPlan's "proximal" query, navsim.md §11.2; touching counts). Sorted by id.
+  // around p (nuPlan's "proximal" query, docs/reference/navsim.md §11.2; touching counts). Sorted by id.
   std::vector<MapId> proximal(Vec2 p, double radius, MapLayer layer) const;
   // Ids of the objects whose polygon contains p in its interior (Shapely's contains: a point on
-  // the boundary is outside, navsim.md §4). Sorted by id.
+  // the boundary is outside, docs/reference/navsim.md §4). Sorted by id.
   // Both queries are thread-safe; each layer's spatial index (an STRtree over GEOS prepared
   // polygons) is built on the first query of that layer, from the layers as they are then.
   std::vector<MapId> containing(Vec2 p, MapLayer layer) const;

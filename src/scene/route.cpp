@@ -13,7 +13,7 @@
 namespace sgdrive {
 namespace {
 
-// PDM-Closed's search depths (navsim.md §9): the centerline's goal is the route block 29 places
+// PDM-Closed's search depths (docs/reference/navsim.md §9): the centerline's goal is the route block 29 places
 // after the current one; the route correction searches 15 blocks back and 30 forward.
 constexpr size_t kCenterlineDepth = 30;
 constexpr int kBackwardSearchDepth = 15;
@@ -24,7 +24,7 @@ constexpr double kCandidateRadius = 1.0;
 constexpr double kCandidateDisplacement = 3.0;
 constexpr double kCandidateHeading = M_PI / 4;
 constexpr double kLoopOverlapArea = 1.0;  // m² of two connectors' overlap that marks a loop
-// OpenScene's command look-ahead and lateral threshold (navsim.md §1).
+// OpenScene's command look-ahead and lateral threshold (docs/reference/navsim.md §1).
 constexpr double kCommandLookahead = 20.0;
 constexpr double kCommandLateral = 2.0;
 

@@ -1,4 +1,4 @@
-// The route as PDM-Closed reads it (navsim.md §9) and the driving command (§1):
+// The route as PDM-Closed reads it (docs/reference/navsim.md §9) and the driving command (§1):
 // shared by the synthetic world (which logs the command) and the scorer (EP projects onto the
 // centerline, PDM-Closed drives along it). Torch-free.
 #pragma once

@@ -1,5 +1,5 @@
 // A NAVSIM scene: a window of 4 history + 10 future frames of one log; frame index 3 is the
-// current frame and its token is the scene token (navsim.md §2).
+// current frame and its token is the scene token (docs/reference/navsim.md §2).
 #pragma once
 
 #include <memory>
@@ -11,7 +11,7 @@
 
 namespace sgdrive {
 
-// Poses relative to the current rear-axle pose, one every interval_s (navsim.md §1: 8 at 0.5 s).
+// Poses relative to the current rear-axle pose, one every interval_s (docs/reference/navsim.md §1: 8 at 0.5 s).
 struct Trajectory {
   std::vector<SE2> poses;
   double interval_s = 0.5;
@@ -43,7 +43,7 @@ struct Scene {
 };
 
 // Scene windows of a log: every `frame_interval` frames from frame 0, full windows only, and
-// (with require_route) only windows whose current frame has a route (navsim.md §2).
+// (with require_route) only windows whose current frame has a route (docs/reference/navsim.md §2).
 std::vector<SceneMetadata> scene_windows(const Log& log, const std::string& split, int frame_interval = 1,
                                          bool require_route = true);
 

@@ -1,4 +1,4 @@
-// A byte-level BPE trainer producing tokenizers in the Qwen2 layout (spec/internvl3.md §8.1): the
+// A byte-level BPE trainer producing tokenizers in the Qwen2 layout (docs/reference/internvl3.md §8.1): the
 // tiny model's tokenizer (configs/tokenizer/tiny.json) is trained with it on the project's own text.
 #pragma once
 

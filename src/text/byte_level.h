@@ -1,4 +1,4 @@
-// The byte-level alphabet of GPT-2 / Qwen2 BPE (`bytes_to_unicode`, spec/internvl3.md §8.5): every
+// The byte-level alphabet of GPT-2 / Qwen2 BPE (`bytes_to_unicode`, docs/reference/internvl3.md §8.5): every
 // byte is written as one printable code point, and the 256 byte symbols are the first 256 ids.
 #pragma once
 

@@ -1,4 +1,4 @@
-// InternVL's `internvl2_5` prompt template (spec/internvl3.md §7): ChatML turns behind a system
+// InternVL's `internvl2_5` prompt template (docs/reference/internvl3.md §7): ChatML turns behind a system
 // block, and `<image>` placeholders expanded to the image's context tokens.
 #pragma once
 

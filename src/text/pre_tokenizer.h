@@ -1,4 +1,4 @@
-// The Qwen2 pre-tokenizer (spec/internvl3.md §8.4): the text is cut into pieces by one regex, each
+// The Qwen2 pre-tokenizer (docs/reference/internvl3.md §8.4): the text is cut into pieces by one regex, each
 // piece is then BPE-encoded on its own. Compiled once with PCRE2 (UTF | UCP, JIT).
 #pragma once
 

@@ -1,4 +1,4 @@
-// The Qwen2 byte-level BPE tokenizer with InternVL3's added tokens (spec/internvl3.md §8), torch-free.
+// The Qwen2 byte-level BPE tokenizer with InternVL3's added tokens (docs/reference/internvl3.md §8), torch-free.
 //
 //   Tokenizer tok = Tokenizer::load("tokenizer.json");   // or Tokenizer::load("tiny"), a preset
 //   std::vector<int32_t> ids = tok.encode("Hello world");  // [9707, 1879]
@@ -34,7 +34,7 @@ struct AddedToken {
 
 // InternVL3's 31 added tokens, ids 151643-151673 of its tokenizer (§8.2), in id order.
 const std::vector<AddedToken>& internvl3_added_tokens();
-// The 6 tokens SGDrive adds (sgdrive.md §3), in the order it adds them.
+// The 6 tokens SGDrive adds (docs/reference/sgdrive.md §3), in the order it adds them.
 const std::vector<std::string>& sgdrive_added_tokens();
 
 class Tokenizer {

@@ -1,4 +1,4 @@
-// UTF-8 handling the tokenizer needs (spec/internvl3.md §8.3, §8.6): strict validation of input
+// UTF-8 handling the tokenizer needs (docs/reference/internvl3.md §8.3, §8.6): strict validation of input
 // text, Python-style "replace" decoding of token bytes, and NFC normalisation (ICU).
 #pragma once
 

@@ -1,4 +1,4 @@
-// NAVSIM's Ego Status MLP baseline, trained and served (navsim.md §1, §10). Torch-free, so the
+// NAVSIM's Ego Status MLP baseline, trained and served (docs/reference/navsim.md §1, §10). Torch-free, so the
 // CLI and the evaluator can use it without the torch precompiled header.
 //
 //   sgdrive train ego-mlp --data D --out RUN      →  train_ego_mlp

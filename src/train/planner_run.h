@@ -1,4 +1,4 @@
-// Stage 2 of SGDrive (sgdrive.md §9.3): the DiT planner trained alone on the cached query states
+// Stage 2 of SGDrive (docs/reference/sgdrive.md §9.3): the DiT planner trained alone on the cached query states
 // of the frozen VLM (query_cache.h), validated by the L1 of sampled trajectories. Torch-free, so
 // the CLI can call it without the torch precompiled header.
 //

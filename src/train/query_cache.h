@@ -1,4 +1,4 @@
-// The stage-2 hidden-state cache (sgdrive.md §8.1, §9.3): the frozen VLM's query states of every
+// The stage-2 hidden-state cache (docs/reference/sgdrive.md §8.1, §9.3): the frozen VLM's query states of every
 // scene, written once, then read by the planner's training for many epochs.
 //
 // A cache folder holds

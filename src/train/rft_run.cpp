@@ -153,6 +153,25 @@ Rewards score_rollouts(const torch::Tensor& trajectories, const std::vector<cons
   return {torch::tensor(reward).view({b, group}), torch::tensor(pdms).view({b, group})};
 }
 
+// The policy's mean PDMS on the held-out scenes: one sampled plan per scene, from a generator of
+// its own (the run's stays as it was), scored with the evaluation weights.
+double held_out_pdms(SGDrivePlanner& policy, const QueryCache& cache, const std::vector<MetricCache>& metric_caches,
+                     uint64_t seed, int threads) {
+  torch::NoGradGuard no_grad;
+  at::Generator generator = at::detail::createCPUGenerator(seed);
+  constexpr int64_t kBatch = 64;
+  double sum = 0;
+  for (int64_t begin = 0; begin < cache.size(); begin += kBatch) {
+    std::vector<int64_t> samples(size_t(std::min(kBatch, cache.size() - begin)));
+    for (size_t i = 0; i < samples.size(); ++i) samples[i] = begin + int64_t(i);
+    const torch::Tensor plans = policy->sample(cache.batch(samples).inputs, generator);
+    std::vector<const MetricCache*> caches;
+    for (int64_t s : samples) caches.push_back(&metric_caches[size_t(s)]);
+    sum += score_rollouts(plans, caches, 1, PdmWeights{}, threads).pdms.sum().item<double>();
+  }
+  return sum / double(cache.size());
+}
+
 }  // namespace
 
 RftReport train_rft(const RftOptions& options) {
@@ -175,6 +194,15 @@ RftReport train_rft(const RftOptions& options) {
   const auto cache_start = std::chrono::steady_clock::now();
   const std::vector<MetricCache> metric_caches = reward_caches(Dataset(options.data), cache.tokens(), options.threads);
   report.cache_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - cache_start).count();
+
+  // The held-out scenes, scored by rank 0 alone (it evaluates).
+  const fs::path eval_cache_dir = fs::path(options.planner_run) / ("cache-" + options.eval_split);
+  std::unique_ptr<QueryCache> eval_cache;
+  std::vector<MetricCache> eval_metric_caches;
+  if (!options.eval_split.empty() && fs::exists(eval_cache_dir) && group.main()) {
+    eval_cache = std::make_unique<QueryCache>(eval_cache_dir.string());
+    eval_metric_caches = reward_caches(Dataset(options.data), eval_cache->tokens(), options.threads);
+  }
 
   const std::string stage2 = latest_checkpoint(options.planner_run);
   SGDrivePlanner reference(config.planner);  // frozen, never updated (§9.4)
@@ -215,7 +243,18 @@ RftReport train_rft(const RftOptions& options) {
   };
   TrainRun run{options.out, config_json, options.resume && has_checkpoint(options.out), "train rft",
                options.stop_after, options.shard_optimizer};
-  const TrainSummary summary = train_model(config.train, *policy, cache.size(), loss, run);
+  TrainConfig train = config.train;
+  Evaluation evaluate;
+  if (!options.eval_split.empty() && fs::exists(eval_cache_dir)) {
+    // Once an epoch unless the config asks otherwise; the rank that evaluates holds the caches.
+    if (train.eval_interval == 0) train.eval_interval = std::max<int64_t>(1, train.total_steps(cache.size()) /
+                                                                                std::max<int64_t>(1, int64_t(train.epochs)));
+    evaluate = [&] {
+      return std::map<std::string, double>{
+          {"pdms", held_out_pdms(policy, *eval_cache, eval_metric_caches, train.seed, options.threads)}};
+    };
+  }
+  const TrainSummary summary = train_model(train, *policy, cache.size(), loss, run, evaluate);
 
   report.start_step = summary.start_step;
   report.steps = summary.steps;

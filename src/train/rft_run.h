@@ -1,4 +1,4 @@
-// SGDrive stage 3 (sgdrive.md §9.4): the stage-2 planner fine-tuned with DiffGRPO
+// SGDrive stage 3 (docs/reference/sgdrive.md §9.4): the stage-2 planner fine-tuned with DiffGRPO
 // (model/planner/diff_grpo.h) on the PDM score of its own rollouts — the stage-2 query cache of
 // the train split for the conditioning, the metric caches of the same scenes for the reward, a
 // frozen copy of the stage-2 planner as the behaviour-cloning reference. Torch-free, for the CLI.
@@ -20,6 +20,10 @@ struct RftOptions {
   std::string out;          // RUN3/
   std::string config_path;  // {"train": …, "rft": …}; empty: the stage-1 run config's "stage3"
   std::string split = "train";
+  // The held-out split whose PDMS is logged once an epoch ({"step", "eval": {"pdms"}}), read from
+  // the planner run's cache-<eval_split> and scored with its metric caches; none when the planner
+  // run has no such cache, or when empty.
+  std::string eval_split = "test";
   bool resume = false;
   int threads = 0;          // metric caches and scoring; 0 = all cores
   int64_t stop_after = 0;   // > 0: stop after this many steps (with a checkpoint), as if killed

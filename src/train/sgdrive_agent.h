@@ -1,4 +1,4 @@
-// SGDrive end to end (sgdrive.md §9.3, §10), torch-free for the CLI: the stage-2 hidden-state
+// SGDrive end to end (docs/reference/sgdrive.md §9.3, §10), torch-free for the CLI: the stage-2 hidden-state
 // cache of a finished stage-1 run, stage 2 on it, and the agent that drives with both.
 //
 //   sgdrive train planner --world RUN --data D --out RUN2   →  train_sgdrive_planner

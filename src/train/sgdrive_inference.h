@@ -1,4 +1,4 @@
-// What the SGDrive agent computes for a scene before the planner samples (sgdrive.md §10 steps
+// What the SGDrive agent computes for a scene before the planner samples (docs/reference/sgdrive.md §10 steps
 // 1–4): the stage-1 features of the history the agent sees, then one prefill of the frozen stage-1
 // model for the query states. The stage-2 cache (train/sgdrive_agent.h) stores the same inputs,
 // computed from the data set's scene instead of the agent's view: both go through planner_inputs.
@@ -29,7 +29,7 @@ world_model::WorldBatch prompt_batch(const WorldRun& world, const std::vector<co
 
 // The image embeddings of camera frames seen before, by a 64-bit hash of their tiles' pixels: a log
 // driven frame by frame then encodes only its newest frame (the other three were the newest
-// before; sgdrive.md §2.1 feeds 4). Each frame is encoded on its own (its tiles as one batch), so
+// before; docs/reference/sgdrive.md §2.1 feeds 4). Each frame is encoded on its own (its tiles as one batch), so
 // an embedding taken from here is bit-equal to one computed now, whatever order or thread the
 // frames come in. Thread-safe; the oldest entries go first beyond `capacity` frames.
 class FrameEmbeddings {

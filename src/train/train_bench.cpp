@@ -89,7 +89,7 @@ int run_train_bench(const TrainBenchOptions& o) {
   require(o.tiles_per_frame >= 0 && o.batch_size >= 0 && o.llm_layers >= 0 && o.answer_tokens >= 1,
           "--tiles-per-frame, --batch-size and --llm-layers must be ≥ 0 and --answer-tokens ≥ 1");
   std::string where;
-  WorldRunConfig c = parse_world_run_config(world_run_config_text(o.config, where), where);
+  WorldRunConfig c = parse_world_run_config(world_run_config_text(o.config, where), where, /*read_tokenizer=*/false);
   const int full_layers = c.vlm_config.llm.layers;
   require(o.llm_layers <= full_layers, "--llm-layers {}: '{}' has {} decoder layers", o.llm_layers, c.vlm, full_layers);
   if (o.llm_layers > 0) c.vlm_config.llm.layers = o.llm_layers;

@@ -1,4 +1,4 @@
-// The exponential moving average of a model's weights (sgdrive.md §9.3: the planner's EMA
+// The exponential moving average of a model's weights (docs/reference/sgdrive.md §9.3: the planner's EMA
 // callback, decay 0.999): after every optimiser update  avg ← decay·avg + (1 − decay)·w.
 // Buffers are copied, not averaged. A checkpoint stores it as ema.safetensors beside
 // model.safetensors, so a resumed run continues the same average; inference reads it instead of

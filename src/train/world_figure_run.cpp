@@ -37,7 +37,7 @@ WorldFigurePanel current_panel(const WorldSample& sample, const WorldPrediction&
   return panel;
 }
 
-// In the future frame's own ego frame (sgdrive.md §6.1 step 3, §6.2), like its targets.
+// In the future frame's own ego frame (docs/reference/sgdrive.md §6.1 step 3, §6.2), like its targets.
 WorldFigurePanel future_panel(const WorldSample& sample, const WorldPrediction& prediction, int future_idx,
                               std::optional<double> threshold) {
   WorldFigurePanel panel;

@@ -228,7 +228,7 @@ void read_config(ConfigReader& reader, WorldRunConfig& config) {
   reader.finish();
 }
 
-WorldRunConfig parse_world_run_config(const std::string& text, const std::string& where) {
+WorldRunConfig parse_world_run_config(const std::string& text, const std::string& where, bool read_tokenizer) {
   const nlohmann::json json = parse_json(text, where);
   require(json.is_object(), "{}: expected a JSON object", where);
   require(!(json.contains("features") && json["features"].is_object() && json["features"].contains("queries")),
@@ -237,7 +237,9 @@ WorldRunConfig parse_world_run_config(const std::string& text, const std::string
   ConfigReader reader(json, where);
   read_config(reader, c);
   c.vlm_config = vlm::load_vlm_config(c.vlm);
-  c.vlm_config.llm.vocab_size = std::max<int64_t>(c.vlm_config.llm.vocab_size, sgdrive_tokenizer(c.tokenizer).vocab_size());
+  if (read_tokenizer)
+    c.vlm_config.llm.vocab_size =
+        std::max<int64_t>(c.vlm_config.llm.vocab_size, sgdrive_tokenizer(c.tokenizer).vocab_size());
   c.world_config = world_model::load_world_model_config(c.world_model);
   c.features.queries = c.world_config.queries;
   require(c.tiling.tile_size == c.vlm_config.vision.image_size, "{}: tiling.tile_size {} is not the vision tower's {}",

@@ -53,13 +53,15 @@ struct WorldRunConfig {
   nlohmann::json stage3;             // the RL run's config (rft_run.h), for `train rft`
 
   // Resolved from the names above by parse_world_run_config. The LLM's vocabulary holds every id
-  // of the tokenizer with SGDrive's tokens added (sgdrive.md §3): a pretrained model's grows.
+  // of the tokenizer with SGDrive's tokens added (docs/reference/sgdrive.md §3): a pretrained model's grows.
   vlm::VlmConfig vlm_config;
   world_model::WorldModelConfig world_config;
 };
 void read_config(ConfigReader& reader, WorldRunConfig& config);
 // `text`: the JSON of a run config; `where` names it in errors. Checks that the parts fit together.
-WorldRunConfig parse_world_run_config(const std::string& text, const std::string& where);
+// `read_tokenizer` = false leaves the vocabulary the VLM config's, without reading the tokenizer
+// (a model of random weights fed synthetic ids, as `bench train` runs).
+WorldRunConfig parse_world_run_config(const std::string& text, const std::string& where, bool read_tokenizer = true);
 // The JSON text of a preset name or a file.
 std::string world_run_config_text(const std::string& name_or_path, std::string& where);
 
@@ -74,7 +76,7 @@ std::vector<ImageObjectExample> load_image_object_examples(const Dataset& data, 
                                                            const WorldRunConfig& config, int threads,
                                                            int64_t max_samples = 0);
 
-// The run config's `tokenizer` with SGDrive's six query tokens added (sgdrive.md §3).
+// The run config's `tokenizer` with SGDrive's six query tokens added (docs/reference/sgdrive.md §3).
 Tokenizer sgdrive_tokenizer(const std::string& name_or_path);
 
 // The network of a run config, initialised from stage1b.seed, then init_weights loaded into the

@@ -1,4 +1,4 @@
-// SGDrive stage 1 (sgdrive.md §9.1–§9.2): 1a driving-QA adaptation (text loss only, the frames'
+// SGDrive stage 1 (docs/reference/sgdrive.md §9.1–§9.2): 1a driving-QA adaptation (text loss only, the frames'
 // QA pairs and the text-only trajectory chat), then 1b world-knowledge SFT (the trajectory chat
 // with the query blocks: text loss plus the occupancy, agent and goal heads, §7). Torch-free, for
 // the CLI.

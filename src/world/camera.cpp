@@ -1,4 +1,4 @@
-// The camera (world.md §5): a pinhole model whose projection is exactly camera_calibration()'s K
+// The camera (docs/reference/world.md §5): a pinhole model whose projection is exactly camera_calibration()'s K
 // and extrinsic, rendered by a z-buffer triangle rasterizer with near-plane clipping. Pixel (i, j)
 // samples the image point u = i, v = j (OpenCV's integer pixel centres).
 #include <algorithm>

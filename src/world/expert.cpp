@@ -9,12 +9,12 @@
 namespace sgdrive {
 namespace {
 
-// PDM-Closed looks 30 route blocks ahead (navsim.md §9); one more keeps the window full.
+// PDM-Closed looks 30 route blocks ahead (docs/reference/navsim.md §9); one more keeps the window full.
 constexpr size_t kRouteBlocksAhead = 31;
 constexpr double kMaxNudge = 1.2;            // m, sideways around static objects
 constexpr double kMaxCurvature = 0.2;        // 1/m, tighter than any junction turn
 // Steering-rate limit expressed as the yaw acceleration it may cause (v * dkappa/dt), rad/s^2,
-// about half of NAVSIM's 1.93 bound (navsim.md §5 C).
+// about half of NAVSIM's 1.93 bound (docs/reference/navsim.md §5 C).
 constexpr double kMaxSteeringYawAccel = 1.0;
 constexpr double kJerkUp = 2.0;              // m/s^3, easing onto the throttle
 constexpr double kJerkRelease = 8.0;         // m/s^3, letting off the brake
@@ -27,7 +27,7 @@ constexpr double kMaxLeftTurnInset = 2.0;
 double draw(Rng& rng, double lo, double hi) { return rng.uniform(lo, hi); }
 
 // NAVSIM cuts a route where a roadblock connector overlaps an earlier one by more than 1 m²
-// (navsim.md §9 "Route correction").
+// (docs/reference/navsim.md §9 "Route correction").
 constexpr double kLoopOverlap = 1.0;  // m²
 
 std::set<std::pair<MapId, MapId>> overlapping_connector_pairs(const Map& map) {
@@ -110,7 +110,7 @@ void Expert::extend_route(Driver& ego) {
 
 // The random walk may come back to a road or a junction within the route window; a logged route
 // does not (NAVSIM cuts such loops), and a centerline passing the same place twice would make
-// the scorer's progress projection (navsim.md §5 EP) jump to the later pass.
+// the scorer's progress projection (docs/reference/navsim.md §5 EP) jump to the later pass.
 std::vector<MapId> Expert::route(const Driver& ego) const {
   std::vector<MapId> ids;
   auto closes_loop = [&](MapId block) {
@@ -169,14 +169,14 @@ double limit_jerk(double wanted, double current, const DriverStyle& st) {
   return std::clamp(std::clamp(wanted, current - down * kStepSeconds, current + up * kStepSeconds), -st.max_decel, st.max_accel);
 }
 
-// NAVSIM's TTC (navsim.md §5) moves the footprint straight along the heading at constant speed,
+// NAVSIM's TTC (docs/reference/navsim.md §5) moves the footprint straight along the heading at constant speed,
 // 0, 0.3, 0.6 and 0.9 s ahead, and fails on any actor it meets that is not behind the rear axle.
 // In a turn that projection sweeps across the neighbouring lanes, so a confident human who would
 // crowd a car turning beside, ahead of or towards it holds back instead: the expert checks the
 // same projection, with a margin, from the poses it will reach along its path in the next
 // seconds at its current speed, against every body moved as it will move: drivers along their
 // own paths at their speed (a car turning across the ego's nose), the others at their velocity.
-constexpr double kProjectionHorizons[] = {0.3, 0.6, 0.9};  // s (navsim.md §5 TTC)
+constexpr double kProjectionHorizons[] = {0.3, 0.6, 0.9};  // s (docs/reference/navsim.md §5 TTC)
 constexpr double kLookAheadTimes[] = {0.0, 0.5, 1.0, 1.5};  // s, when the ego gets there
 constexpr double kProjectionMargin = 0.3;                   // m around the ego's box
 constexpr double kBehindAngle = 5 * M_PI / 6;               // the scorer's "behind" (§5)
@@ -292,7 +292,7 @@ void Expert::advance(Driver& ego) {
   // lf^2 / (2R) wide. Right turns track lf^2 / (4R) inside, centring the body's sweep between
   // the kerb corner and the oncoming lanes. Left turns keep further in: their inside is junction
   // or oncoming road, their outside the exit road's kerb, and NAVSIM's tracker, starting every
-  // scene with straight wheels (navsim.md §3.4), runs wide of a logged turn by about the
+  // scene with straight wheels (docs/reference/navsim.md §3.4), runs wide of a logged turn by about the
   // steering it must build up (~1.3 m at R = 10 m); so they centre the front corners and add a
   // margin for that lag: in junction turns only (on a road's own bends it would pull the rear axle
   // into the neighbouring lane), fading as the nose reaches the straight exit so the body

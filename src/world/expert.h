@@ -1,9 +1,9 @@
-// The ego expert (world.md §3), whose logs are the ground truth: it drives a long random route
+// The ego expert (docs/reference/world.md §3), whose logs are the ground truth: it drives a long random route
 // with lane following on the baselines, IDM behind whatever is in its swept corridor, stops for
 // red and (when it comfortably can) yellow lights, yields at junctions, nudges or changes lane
 // around static objects and otherwise stops. A kinematic bicycle on the rear axle (wheel base
 // 3.089 m) moves it, so poses, velocities and accelerations are consistent; steering and
-// acceleration are rate-limited to stay inside NAVSIM's comfort bounds (navsim.md §5 C).
+// acceleration are rate-limited to stay inside NAVSIM's comfort bounds (docs/reference/navsim.md §5 C).
 #pragma once
 
 #include <set>
@@ -19,7 +19,7 @@ namespace sgdrive {
 
 // Ranges the per-log driving style is drawn from: a confident driver that keeps to the limit,
 // like nuPlan's humans (NAVSIM's human makes ~0.87 of the progress of PDM-Closed, whose IDM
-// drives at the limit with a = 1.5 m/s², navsim.md §9).
+// drives at the limit with a = 1.5 m/s², docs/reference/navsim.md §9).
 struct ExpertConfig {
   double speed_factor_min = 0.92, speed_factor_max = 1.0;     // desired speed / limit
   double time_headway_min = 1.3, time_headway_max = 2.0;      // s
@@ -27,7 +27,7 @@ struct ExpertConfig {
   double max_accel_min = 1.2, max_accel_max = 1.8;            // m/s^2
   double comfort_decel_min = 1.6, comfort_decel_max = 2.4;    // m/s^2
   // m/s^2 in curves: turns slow enough that NAVSIM's tracker, starting every scene with straight
-  // wheels (navsim.md §3.4), keeps the logged turn inside the drivable area.
+  // wheels (docs/reference/navsim.md §3.4), keeps the logged turn inside the drivable area.
   double lateral_accel_min = 1.0, lateral_accel_max = 1.5;
   double straight_weight = 2.0;  // route choice at junctions: straight vs each turn
 };

@@ -15,7 +15,7 @@ void read_config(ConfigReader& r, SceneFilterConfig& c) {
 
 std::string trivial_scene_reason(const Log& log, int first_frame, const SceneFilterConfig& config) {
   if (!config.enabled) return "";
-  constexpr int kPoses = 8;       // the 4 s trajectory (navsim.md §1)
+  constexpr int kPoses = 8;       // the 4 s trajectory (docs/reference/navsim.md §1)
   constexpr double kInterval = 0.5;
   const Frame& current = log.frames.at(first_frame + Scene::kCurrentFrame);
   const SE2& origin = current.ego.pose;

@@ -1,4 +1,4 @@
-// Trivial-scene filter, in the spirit of NAVSIM's navtrain / navtest curation (world.md §4):
+// Trivial-scene filter, in the spirit of NAVSIM's navtrain / navtest curation (docs/reference/world.md §4):
 // scenes where the ego stands still, or where driving on at constant velocity already matches the
 // logged future, teach and test nothing.
 #pragma once

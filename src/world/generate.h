@@ -30,7 +30,7 @@ struct GenerateSummary {
 GenerateSummary generate_dataset(const WorldPreset& preset, const std::string& out_path, int threads);
 
 // A recorded frame from a snapshot: agents within `annotation_range_m` expressed in the ego frame
-// in NAVSIM's box layout (navsim.md §11.1). Sensors and QA are added by the caller.
+// in NAVSIM's box layout (docs/reference/navsim.md §11.1). Sensors and QA are added by the caller.
 Frame record_frame(const WorldSnapshot& snapshot, const std::string& token, double annotation_range_m);
 
 // 16 lower-case hex characters, like OpenScene's tokens.

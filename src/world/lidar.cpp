@@ -1,7 +1,7 @@
-// The LiDAR (world.md §5): a spinning multi-beam sensor ray-cast against the ground (z = 0, or the
+// The LiDAR (docs/reference/world.md §5): a spinning multi-beam sensor ray-cast against the ground (z = 0, or the
 // raised kerb / walkway top and its side), static solids (poles, signal heads, buildings, trees)
 // and the actors' boxes. Points are returned in the LiDAR frame (x forward, y left, z up), whose
-// axes are the ego's, as NAVSIM's merged cloud (navsim.md §11.1).
+// axes are the ego's, as NAVSIM's merged cloud (docs/reference/navsim.md §11.1).
 #include <algorithm>
 #include <cmath>
 

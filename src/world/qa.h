@@ -1,6 +1,6 @@
-// Driving question-answer pairs about a frame (world.md §6): perception, prediction and planning
+// Driving question-answer pairs about a frame (docs/reference/world.md §6): perception, prediction and planning
 // questions answered from the log's ground truth, the analogue of the driving QA that adapts the
-// VLM in stage 1a (sgdrive.md §9.1).
+// VLM in stage 1a (docs/reference/sgdrive.md §9.1).
 #pragma once
 
 #include <vector>

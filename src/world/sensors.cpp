@@ -12,7 +12,7 @@ struct Mount {
   double x, y, z, yaw_deg;
 };
 
-// navsim.md §1 names the 8 cameras; their nuPlan mounting is not available here, so this rig is
+// docs/reference/navsim.md §1 names the 8 cameras; their nuPlan mounting is not available here, so this rig is
 // our choice: the front camera at (1.7, 0, 1.5) m, the side pairs at ±55°, ±110°, ±145° around
 // the roof edge, the back camera looking straight back. With 63.7° each, neighbours overlap.
 constexpr Mount kRig[] = {

@@ -1,4 +1,4 @@
-// Sensors of the synthetic world (world.md §5): pinhole cameras rendered with a z-buffer
+// Sensors of the synthetic world (docs/reference/world.md §5): pinhole cameras rendered with a z-buffer
 // rasterizer and a ray-cast spinning LiDAR, both from one static description of the town.
 #pragma once
 
@@ -17,7 +17,7 @@
 namespace sgdrive {
 
 // A pinhole camera mounted on the ego. Mounting is relative to the rear axle (ego frame: x
-// forward, y left, z up). NAVSIM's cam_f0 has fx ≈ 1545 px at 1920 px width (navsim.md §11.1),
+// forward, y left, z up). NAVSIM's cam_f0 has fx ≈ 1545 px at 1920 px width (docs/reference/navsim.md §11.1),
 // i.e. a horizontal field of view of 2·atan(960/1545) ≈ 63.7°.
 struct CameraConfig {
   std::string name = "cam_f0";
@@ -30,7 +30,7 @@ struct CameraConfig {
   int supersample = 2;               // render at k× resolution and box-filter (anti-aliasing)
 };
 
-// NAVSIM's 8 cameras (navsim.md §1): cam_f0, cam_l0, cam_l1, cam_l2, cam_r0, cam_r1, cam_r2,
+// NAVSIM's 8 cameras (docs/reference/navsim.md §1): cam_f0, cam_l0, cam_l1, cam_l2, cam_r0, cam_r1, cam_r2,
 // cam_b0, with this project's choice of mounting (yaws 0, ±55°, ±110°, ±145°, 180°; the exact
 // nuPlan rig is not public here). Throws Error for any other name.
 CameraConfig navsim_camera(const std::string& name, int width = 320, int height = 180);
@@ -66,7 +66,7 @@ void read_config(ConfigReader& reader, CameraConfig& config);
 void read_config(ConfigReader& reader, LidarConfig& config);
 void read_config(ConfigReader& reader, SensorConfig& config);
 
-// Per-log appearance (world.md §5: time of day, noise). Colours are display values in [0, 1].
+// Per-log appearance (docs/reference/world.md §5: time of day, noise). Colours are display values in [0, 1].
 struct Photometry {
   double exposure = 1.0;                    // overall gain
   std::array<double, 3> tint{1, 1, 1};      // per-channel gain (warm at low sun)

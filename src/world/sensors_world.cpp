@@ -1,4 +1,4 @@
-// The static 3-D town the sensors see (world.md §5), built from the map's layers: flat surfaces
+// The static 3-D town the sensors see (docs/reference/world.md §5), built from the map's layers: flat surfaces
 // (roads, car parks, markings) a centimetre or so apart so the z-buffer orders them, raised kerbs and
 // walkways with their side walls, traffic signals at the far side of signalised approaches, street
 // lamps, and buildings / trees on the free land between the roads.

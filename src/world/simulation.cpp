@@ -27,7 +27,7 @@ void read_config(ConfigReader& r, SimulationConfig& c) {
 
 namespace {
 
-constexpr int kRecordEvery = 5;  // 10 Hz steps per 2 Hz frame (world.md §4)
+constexpr int kRecordEvery = 5;  // 10 Hz steps per 2 Hz frame (docs/reference/world.md §4)
 constexpr int kEgo = 0;          // the ego is driver 0
 // NPCs standing this long far from the ego are taken out and put back elsewhere, so a rare
 // jam cannot freeze the town.

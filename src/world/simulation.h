@@ -1,4 +1,4 @@
-// One log of the synthetic world (world.md §2-§4): traffic (IDM vehicles, parked vehicles, static
+// One log of the synthetic world (docs/reference/world.md §2-§4): traffic (IDM vehicles, parked vehicles, static
 // objects, pedestrians, cyclists, traffic lights) and the ego expert, simulated at 10 Hz and
 // recorded at 2 Hz as WorldSnapshots.
 #pragma once
@@ -21,7 +21,7 @@ namespace sgdrive {
 struct SimulationConfig {
   double duration_s = 60;  // recorded span; frames = duration_s * record_hz
   double warmup_s = 8;     // simulated before the first frame, so traffic is under way
-  // Densities (world.md §2).
+  // Densities (docs/reference/world.md §2).
   double vehicles_per_km = 7;      // moving NPC vehicles per km of lane
   double cyclists_per_km = 1.0;    // per km of rightmost lane
   double pedestrians_per_km = 25;  // per km of walkway

@@ -1,6 +1,7 @@
-// The town's map layers (world.md §1, nuPlan layers of navsim.md §11.2) built on the road network
-// of town_layout.cpp: lanes, boundaries and roadblocks per road; control, stop lines, crosswalks,
-// lane / roadblock connectors and the intersection polygon per junction; car parks and walkways.
+// The town's map layers (docs/reference/world.md §1; nuPlan's layers, docs/reference/navsim.md
+// §11.2) built on the road network of town_layout.cpp: lanes, boundaries and roadblocks per road;
+// control, stop lines, crosswalks, lane / roadblock connectors and the intersection polygon per
+// junction; car parks and walkways.
 #include "world/town.h"
 
 #include <algorithm>

@@ -1,4 +1,4 @@
-// Procedural towns (world.md §1): a road network of straight and curved roads, 4-way and T
+// Procedural towns (docs/reference/world.md §1): a road network of straight and curved roads, 4-way and T
 // intersections, 1-3 lanes per direction, one-way streets, with every nuPlan layer filled.
 //
 // What a town looks like: a jittered grid of junctions (grid_columns x grid_rows), each joined to
@@ -23,7 +23,7 @@
 //   multi-lane ring roads) extra connectors shift it by a lane through a junction.
 // * Every junction, even a two-road bend, has an intersection polygon (the convex hull of its
 //   connectors and road mouths), so roadblocks ∪ intersections ∪ car parks cover every lane and
-//   connector (the drivable area of navsim.md §4).
+//   connector (the drivable area of docs/reference/navsim.md §4).
 // * Signalised junctions: every connector has has_traffic_light = true. Stop lines (1 per
 //   incoming lane, 0.5 m deep, ending 0.5 m before the crosswalk or the mouth) exist on every
 //   approach of signalised junctions (traffic_light) and of unsignalised 4-way junctions
@@ -45,7 +45,7 @@
 namespace sgdrive {
 
 struct TownConfig {
-  // Network (world.md §1): junctions on a jittered grid.
+  // Network (docs/reference/world.md §1): junctions on a jittered grid.
   int grid_columns = 4, grid_rows = 4;
   double road_length_min = 60, road_length_max = 160;  // nominal mouth-to-mouth length, m
   double node_jitter = 4;               // junction centres move up to this far in x and y, m

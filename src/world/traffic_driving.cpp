@@ -10,7 +10,7 @@ namespace {
 constexpr double kDefaultSpeedLimit = 13.9;
 // Drivers slow for curves and lower limits ahead at this fraction of their comfortable braking.
 constexpr double kPreviewDecelFraction = 0.6;
-// Yaw rate kept below NAVSIM's comfort bound of 0.95 rad/s (navsim.md §5 C).
+// Yaw rate kept below NAVSIM's comfort bound of 0.95 rad/s (docs/reference/navsim.md §5 C).
 constexpr double kMaxYawRate = 0.8;
 
 double limit_or_default(double limit) { return limit > 0 ? limit : kDefaultSpeedLimit; }

@@ -16,7 +16,7 @@
 
 namespace sgdrive {
 
-constexpr double kStepSeconds = 0.1;  // 10 Hz simulation (world.md §4)
+constexpr double kStepSeconds = 0.1;  // 10 Hz simulation (docs/reference/world.md §4)
 
 struct DriverStyle {
   double speed_factor = 1.0;     // desired speed relative to the speed limit

@@ -1,4 +1,4 @@
-// Right of way inside intersections (world.md §2): which lane connectors conflict, who yields to
+// Right of way inside intersections (docs/reference/world.md §2): which lane connectors conflict, who yields to
 // whom, and a per-step reservation scheme that lets a driver enter a connector only when its
 // light allows it, it has stopped at a stop sign, no conflicting connector is occupied or
 // granted, no higher-priority driver is about to arrive, and its exit is clear.

@@ -1,4 +1,4 @@
-// Fixed-time traffic lights (world.md §2): per signalised intersection a cycle of phases over its
+// Fixed-time traffic lights (docs/reference/world.md §2): per signalised intersection a cycle of phases over its
 // approaches, each phase green, then yellow, then all-red, with a random offset per intersection.
 #pragma once
 

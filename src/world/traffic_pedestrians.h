@@ -1,4 +1,4 @@
-// Pedestrians (world.md §2): they walk along the walkways beside the roads, cross at crosswalks
+// Pedestrians (docs/reference/world.md §2): they walk along the walkways beside the roads, cross at crosswalks
 // when the crossed road's approaches are red (or, where there is no light, when no vehicle is
 // too close to stop), sometimes jaywalk, and never walk into a vehicle.
 #pragma once

@@ -1,4 +1,4 @@
-// Things that never move (world.md §2): parked vehicles at the kerb (where the kerb has room)
+// Things that never move (docs/reference/world.md §2): parked vehicles at the kerb (where the kerb has room)
 // and in car parks, and traffic cones, barriers and other objects at lane edges, some of them
 // reaching into the lane so that drivers have to nudge past.
 #pragma once

@@ -1,4 +1,4 @@
-// NPC vehicles and cyclists (world.md §2): bodies and styles drawn per actor, spawned on lanes,
+// NPC vehicles and cyclists (docs/reference/world.md §2): bodies and styles drawn per actor, spawned on lanes,
 // driven by IDM along random lane routes with traffic lights, right of way, nudges around
 // static objects and occasional lane changes.
 #pragma once
@@ -14,7 +14,7 @@ namespace sgdrive {
 struct NpcConfig {
   double speed_factor_min = 0.85, speed_factor_max = 1.1;  // desired speed / limit
   double lane_change_rate_per_min = 0.3;                    // per vehicle, when a neighbour lane exists
-  double cyclist_speed_min = 4, cyclist_speed_max = 6;     // m/s (world.md §2)
+  double cyclist_speed_min = 4, cyclist_speed_max = 6;     // m/s (docs/reference/world.md §2)
 };
 
 void read_config(ConfigReader& reader, NpcConfig& config);

@@ -37,7 +37,7 @@ TEST(AgentInput, HistoryRelativeToTheCurrentPoseAndNothingElse) {
     EXPECT_NEAR(in.ego[i].pose.heading, 0, 1e-12);
     EXPECT_EQ(in.ego[i].velocity.x, 3.0 + i);  // logged vehicle-frame values
     EXPECT_EQ(in.ego[i].acceleration.x, 0.5 * i);
-    // ... held in float32, as NAVSIM's AgentInput holds them (navsim.md §12).
+    // ... held in float32, as NAVSIM's AgentInput holds them (docs/reference/navsim.md §12).
     EXPECT_EQ(in.ego[i].acceleration.y, double(-0.1f));
     EXPECT_EQ(in.ego[i].velocity.y, double(4.1f));
     EXPECT_NE(in.ego[i].acceleration.y, -0.1);

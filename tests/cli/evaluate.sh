@@ -37,7 +37,7 @@ done
 # (column 6) is within 5 % of the reference's progress.
 awk -F, 'NR > 1 && $3 == 1 && $4 == 1 && $6 < 0.95 { bad = 1 } END { exit bad }' "$tmp/pdm_closed-pdms-1.csv"
 # EPDMS: EC (column 11) couples a frame with the one 0.5 s before it; a log's first scored frame
-# has none, so its cell is empty (NaN) and its score is pdm_score (denominator 14, navsim.md §6).
+# has none, so its cell is empty (NaN) and its score is pdm_score (denominator 14, docs/reference/navsim.md §6).
 # Every other cell holds 0 or 1.
 awk -F, 'NR > 1 && $11 == "" { empty++; if ($12 != $13) bad = 1 }
          NR > 1 && $11 != "" { filled++; if ($11 != 0 && $11 != 1) bad = 1 }

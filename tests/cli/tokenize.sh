@@ -17,7 +17,7 @@ expect_error() {  # expect_error "<text the message must contain>" command...
   fi
 }
 
-# The tiny preset: added tokens have fixed ids (2011 + their index in internvl3.md §8.2 order).
+# The tiny preset: added tokens have fixed ids (2011 + their index in docs/reference/internvl3.md §8.2 order).
 check "tiny added tokens" "$("$sgdrive" tokenize --tokenizer tiny '<img><IMG_CONTEXT></img>')" "[2033, 2035, 2034]"
 ids=$("$sgdrive" tokenize "Turn left at the junction, then -t-0: (+1.23, -0.45, 0.0)")
 check "tiny round trip" "$("$sgdrive" tokenize --decode "$ids")" "Turn left at the junction, then -t-0: (+1.23, -0.45, 0.0)"

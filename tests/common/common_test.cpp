@@ -191,6 +191,16 @@ TEST(Image, PngRoundTripIsExactJpegIsClose) {
   EXPECT_THROW(decode_image("not an image", "garbage.png"), Error);
 }
 
+TEST(Progress, ShortWorkWritesNothingWhenStderrIsNotATerminal) {
+  if (Progress::mode() != Progress::Mode::lines) GTEST_SKIP() << "stderr is a terminal or SGDRIVE_QUIET is set";
+  testing::internal::CaptureStderr();  // a file: lines mode
+  {
+    Progress progress("short", 3, "steps");
+    progress.advance(3);
+  }
+  EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
+}
+
 TEST(Progress, FormatsDurations) {
   EXPECT_EQ(format_duration(3.21), "3.2s");
   EXPECT_EQ(format_duration(65), "1m05s");

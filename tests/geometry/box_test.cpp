@@ -17,7 +17,7 @@ void expect_corners(const OrientedBox& box, const std::array<Vec2, 4>& expected)
 }
 
 TEST(Box, CornersFollowNavsimOrder) {
-  // FL, RL, RR, FR (navsim.md §3.3).
+  // FL, RL, RR, FR (docs/reference/navsim.md §3.3).
   expect_corners({SE2(0, 0, 0), 4, 2}, {{{2, 1}, {-2, 1}, {-2, -1}, {2, -1}}});
   // Heading +y: front is +y, left is -x.
   expect_corners({SE2(0, 0, M_PI / 2), 4, 2}, {{{-1, 2}, {-1, -2}, {1, -2}, {1, 2}}});

@@ -1,6 +1,6 @@
-// NC and TTC (navsim.md §5) on the hand-built road of pdm_test_road.h. The ego (heading +x) has
+// NC and TTC (docs/reference/navsim.md §5) on the hand-built road of pdm_test_road.h. The ego (heading +x) has
 // its rear axle at x_t; its box spans x_t − 1.127 .. x_t + 4.049 and y ± 1.1485. Objects are
-// 4.6 × 2 m unless said otherwise. Expected values are worked out by hand from the spec.
+// 4.6 × 2 m unless said otherwise. Expected values are worked out by hand from docs/reference/navsim.md.
 #include "metrics/collision_metrics.h"
 
 #include <gtest/gtest.h>

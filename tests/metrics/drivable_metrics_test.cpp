@@ -1,5 +1,5 @@
-// Per-step PDM geometry (navsim.md §3.3, §4), DAC and DDC (§5) on the hand-built road of
-// pdm_test_road.h; expected values worked out by hand from the spec.
+// Per-step PDM geometry (docs/reference/navsim.md §3.3, §4), DAC and DDC (§5) on the hand-built road of
+// pdm_test_road.h; expected values worked out by hand from docs/reference/navsim.md.
 #include "metrics/drivable_metrics.h"
 
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// NAVSIM v2 (EPDMS) rules, one hand-built scenario each (navsim.md §6, §7), on the straight road
+// NAVSIM v2 (EPDMS) rules, one hand-built scenario each (docs/reference/navsim.md §6, §7), on the straight road
 // of pdm_test_road.h: the ego on lane 11 (y = -2) heading +x, the route centerline along y = -2.
 #include <gtest/gtest.h>
 
@@ -387,7 +387,7 @@ TEST(Epdms, HumanZeroReplacesTheAgentsValueByOne) {
   EXPECT_EQ(p.sub.lane_keeping, 1);
   // The product and the weighted sum use the filtered values (NAVSIM's 2025-09 fix): every
   // sub-score is 1 (EP: the unfiltered masked progress is 0, so the ≤ 5 m branch). The
-  // `pdm_score` column keeps the value before the filter, as NAVSIM writes it (navsim.md §12).
+  // `pdm_score` column keeps the value before the filter, as NAVSIM writes it (docs/reference/navsim.md §12).
   EXPECT_EQ(p.sub.ego_progress, 1);
   EXPECT_DOUBLE_EQ(p.score, 1);
   EXPECT_DOUBLE_EQ(p.pdm_score, 0);

@@ -15,7 +15,7 @@
 namespace sgdrive {
 namespace {
 
-// --- Scene -> world objects (navsim.md §8) ------------------------------------------------------
+// --- Scene -> world objects (docs/reference/navsim.md §8) ------------------------------------------------------
 
 Annotation annotation(const std::string& track, AgentClass cls, double x, double y, double yaw, Vec2 velocity = {},
                       double length = 4, double width = 2) {
@@ -289,7 +289,7 @@ TEST(Observation, V2RemovesObjectsOverlappingTheInitialEgoBox) {
 }
 
 TEST(MetricCache, EgoVelocityAndAccelerationAreHeldInFloat32) {
-  // NAVSIM's scene loader keeps them as float32 (navsim.md §12): 0.1 m/s becomes 0.100000001490116.
+  // NAVSIM's scene loader keeps them as float32 (docs/reference/navsim.md §12): 0.1 m/s becomes 0.100000001490116.
   Scene scene = parked_scene(small_map());
   for (Frame& f : scene.frames) {
     f.ego.pose = SE2(664000.123456789, 3997000.987654321, 0.3);

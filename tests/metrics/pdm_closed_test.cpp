@@ -1,4 +1,4 @@
-// PDM-Closed (navsim.md §9) on the hand-built road of pdm_test_road.h: the ego drives east on
+// PDM-Closed (docs/reference/navsim.md §9) on the hand-built road of pdm_test_road.h: the ego drives east on
 // lane 11 (y = −2, between y = −4 and 0) with its rear axle at x = 0. Expected values are worked
 // out by hand from the IDM definition in §9.
 #include "metrics/pdm_closed.h"

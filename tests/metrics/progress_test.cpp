@@ -64,7 +64,7 @@ TEST(PdmScore, WeightedAverageTimesMultipliers) {
   EXPECT_DOUBLE_EQ(pdm_score({0.5, 1, 0, 1, 1, 1}), 0.5);
   EXPECT_DOUBLE_EQ(pdm_score({1, 0, 1, 1, 1, 1}), 0.0);
   EXPECT_DOUBLE_EQ(pdm_score({1, 1, 1, 0, 0.5, 1}), (2.5 + 2) / 12.0);
-  // The RL reward's train-time weights (sgdrive.md §9.4): EP 10, TTC 5, C 2.
+  // The RL reward's train-time weights (docs/reference/sgdrive.md §9.4): EP 10, TTC 5, C 2.
   EXPECT_DOUBLE_EQ(pdm_score({0.5, 1, 1, 1, 0.8, 0}, {10, 5, 2}), 0.5 * (8 + 5) / 17.0);
   EXPECT_THROW(pdm_score({1.5, 1, 1, 1, 1, 1}), Error);
   EXPECT_THROW(pdm_score({1, 1, 1, 1, NAN, 1}), Error);

@@ -29,7 +29,7 @@ std::vector<EgoState> reference_at(const MetricCache& cache, double speed) {
   return states;
 }
 
-double formula(const PdmSubScores& s) {  // navsim.md §5 Aggregate, written out
+double formula(const PdmSubScores& s) {  // docs/reference/navsim.md §5 Aggregate, written out
   return s.no_collision * s.drivable_area * (5 * s.ego_progress + 5 * s.time_to_collision + 2 * s.comfort) / 12;
 }
 

@@ -1,4 +1,4 @@
-// Resampling, LQR tracker and kinematic bicycle of the NAVSIM scorer (navsim.md §3).
+// Resampling, LQR tracker and kinematic bicycle of the NAVSIM scorer (docs/reference/navsim.md §3).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -13,7 +13,7 @@ namespace sgdrive {
 namespace {
 
 constexpr int64_t kT0 = 1'600'000'000'000'000;  // a nuPlan-like absolute time stamp (µs)
-constexpr double kWheelBase = 3.089;              // navsim.md §3.3
+constexpr double kWheelBase = 3.089;              // docs/reference/navsim.md §3.3
 
 EgoState state_at(double x, double y, double heading, double vx = 0) {
   EgoState s;

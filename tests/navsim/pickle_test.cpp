@@ -17,7 +17,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// An OpenScene-like frame (navsim.md §11.1), written by Debian's python3 with numpy.
+// An OpenScene-like frame (docs/reference/navsim.md §11.1), written by Debian's python3 with numpy.
 constexpr const char* kFixtureScript = R"(
 import pickle, sys, numpy as np
 frame = {

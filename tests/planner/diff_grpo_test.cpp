@@ -1,4 +1,4 @@
-// DiffGRPO (sgdrive.md §9.4) against its formulas written out here, and the policy gradient at work
+// DiffGRPO (docs/reference/sgdrive.md §9.4) against its formulas written out here, and the policy gradient at work
 // on a reward the test defines.
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// The diffusion process of sgdrive.md §8.4 against its formulas, evaluated by hand (Python, double
+// The diffusion process of docs/reference/sgdrive.md §8.4 against its formulas, evaluated by hand (Python, double
 // precision) for the values quoted here.
 #include <gtest/gtest.h>
 

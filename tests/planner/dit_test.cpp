@@ -1,4 +1,4 @@
-// The LightningDiT pieces of sgdrive.md §8.3.
+// The LightningDiT pieces of docs/reference/sgdrive.md §8.3.
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -1,4 +1,4 @@
-// The planner of sgdrive.md §8: its presets, shapes, conditioning switches (§11), K/V reuse, the
+// The planner of docs/reference/sgdrive.md §8: its presets, shapes, conditioning switches (§11), K/V reuse, the
 // learned prior and a short over-fitting run.
 #include <gtest/gtest.h>
 

@@ -93,6 +93,37 @@ TEST(PlotLines, BadInputIsAnError) {
   EXPECT_NO_THROW(plot_lines({}, {}));  // no data: empty axes
 }
 
+TEST(ExponentialMovingAverage, BiasCorrectedAndPassingOverGaps) {
+  // w = 0.5: m = 0.5, 1.75 → 0.5 / 0.5 = 1, 1.75 / 0.75 = 7/3; the NaN is skipped, then
+  // m = 0.5·1.75 + 0.5·5 = 3.375 over 1 − 0.125.
+  const double nan = std::nan("");
+  const std::vector<double> out = exponential_moving_average({1, 3, nan, 5}, 0.5);
+  EXPECT_DOUBLE_EQ(out[0], 1);
+  EXPECT_DOUBLE_EQ(out[1], 7.0 / 3);
+  EXPECT_TRUE(std::isnan(out[2]));
+  EXPECT_DOUBLE_EQ(out[3], 3.375 / 0.875);
+  EXPECT_EQ(exponential_moving_average({2, 4}, 0), (std::vector<double>{2, 4}));  // no smoothing
+  EXPECT_THROW(exponential_moving_average({1}, 1), Error);
+}
+
+// A series alternating 0.2 / 0.8 drawn smoothed: the average (about 0.5 at the end) in the full
+// colour, the raw zigzag in a light one.
+TEST(PlotLines, SmoothedSeriesOverTheirRawValuesInALightLine) {
+  PlotSeries zigzag{"loss", {}, {}};
+  for (int x = 0; x <= 200; ++x) zigzag.x.push_back(x), zigzag.y.push_back(x % 2 ? 0.8 : 0.2);
+  PlotOptions o;
+  o.smoothing = 0.95;
+  const Image image = plot_lines({zigzag}, o);
+  const PlotFrame f = plot_frame({zigzag}, o);
+  const std::vector<double> average = exponential_moving_average(zigzag.y, 0.95);
+  EXPECT_NEAR(average.back(), 0.5, 0.02);
+  EXPECT_TRUE(colour_near(image, f.px(190, average[190]), series_color(0)));
+  // Far from the average only the light raw line: never the full colour there.
+  EXPECT_FALSE(near_colour(image, int(f.px(190.5, 0.25).x), int(f.px(190.5, 0.25).y), series_color(0), 40));
+  o.smoothing = 1;
+  EXPECT_THROW(plot_lines({zigzag}, o), Error);
+}
+
 std::string write_temp(const std::string& name, const std::string& text) {
   std::string path = ::testing::TempDir() + "/" + name;
   std::ofstream(path) << text;

@@ -7,7 +7,7 @@
 namespace sgdrive {
 namespace {
 
-// --- driving command (navsim.md §1) on hand-built centerlines --------------------------------
+// --- driving command (docs/reference/navsim.md §1) on hand-built centerlines --------------------------------
 
 Polyline arc_after_straight(double radius, int side /* +1 left, -1 right */) {
   std::vector<Vec2> p;
@@ -46,7 +46,7 @@ TEST(DrivingCommand, TwoMetreThreshold) {
 
 TEST(DrivingCommand, EmptyIsUnknown) { EXPECT_EQ(driving_command(Polyline(), SE2()), DrivingCommand::unknown); }
 
-// --- route centerline (navsim.md §9) on a hand-built map --------------------------------------
+// --- route centerline (docs/reference/navsim.md §9) on a hand-built map --------------------------------------
 //
 //   roadblock 1 (lanes 11 at y=+1.75, 12 at y=-1.75, x 0..50, heading +x)
 //     -> roadblock connector 2 (connectors 21: 11->31, 22: 12->32, straight, x 50..60)
@@ -212,7 +212,7 @@ TEST(ShortestLanePath, WithoutTheGoalTheCheapestDeepestLaneEndsThePath) {
   EXPECT_EQ(path, expected);
 }
 
-// --- the centerline's discrete path (navsim.md §9) ------------------------------------------
+// --- the centerline's discrete path (docs/reference/navsim.md §9) ------------------------------------------
 
 TEST(PdmRoute, CenterlineVerticesKeepTheirLanesHeadings) {
   auto map = test_map();
@@ -229,7 +229,7 @@ TEST(PdmRoute, CenterlineVerticesKeepTheirLanesHeadings) {
   EXPECT_EQ(route.start, (LaneGraphNode{12, false}));
 }
 
-// --- route correction (navsim.md §9) --------------------------------------------------------
+// --- route correction (docs/reference/navsim.md §9) --------------------------------------------------------
 
 std::vector<MapId> ids(const std::vector<RouteBlock>& blocks) {
   std::vector<MapId> out;

@@ -1,4 +1,4 @@
-// The Qwen2 split regex on the tricky cases of internvl3.md §8.4 (expected pieces worked out from
+// The Qwen2 split regex on the tricky cases of docs/reference/internvl3.md §8.4 (expected pieces worked out from
 // the alternatives' definitions).
 #include <gtest/gtest.h>
 

@@ -1,5 +1,5 @@
 // The Qwen2 / InternVL3 tokenizer on the real Qwen2.5 vocabulary: every reference vector of
-// internvl3.md §9, decoding, added tokens, the §8.1 invariants, and the chat template bytes.
+// docs/reference/internvl3.md §9, decoding, added tokens, the §8.1 invariants, and the chat template bytes.
 #include <gtest/gtest.h>
 
 #include <chrono>

@@ -1,4 +1,4 @@
-// The Qwen2.5 vocabulary the tokenizer tests read (internvl3.md §10), fetched by
+// The Qwen2.5 vocabulary the tokenizer tests read (docs/reference/internvl3.md §10), fetched by
 // scripts/fetch-test-data into $SGDRIVE_TEST_DATA (default ~/.cache/sgdrive).
 #pragma once
 

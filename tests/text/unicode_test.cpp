@@ -1,4 +1,4 @@
-// UTF-8 validation and replacement decoding, NFC, and the byte-level alphabet (internvl3.md §8.5).
+// UTF-8 validation and replacement decoding, NFC, and the byte-level alphabet (docs/reference/internvl3.md §8.5).
 #include <gtest/gtest.h>
 
 #include "text/byte_level.h"

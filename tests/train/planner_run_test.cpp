@@ -1,4 +1,4 @@
-// Stage 2 (sgdrive.md §9.3): the planner trained on a query cache through the generic trainer.
+// Stage 2 (docs/reference/sgdrive.md §9.3): the planner trained on a query cache through the generic trainer.
 #include <gtest/gtest.h>
 
 #include <filesystem>

@@ -1,4 +1,4 @@
-// Stage 3 (sgdrive.md §9.4) as a run: a stage-2 planner on a query cache of real scenes (random
+// Stage 3 (docs/reference/sgdrive.md §9.4) as a run: a stage-2 planner on a query cache of real scenes (random
 // query states, the scenes' own metric caches for the reward) fine-tuned with DiffGRPO.
 #include <gtest/gtest.h>
 

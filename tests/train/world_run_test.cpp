@@ -227,7 +227,7 @@ TEST_F(WorldRunTest, AnswerDecodingWithTheCacheEqualsFullRecomputation) {
 TEST_F(WorldRunTest, TinyModelOverfitsAFewScenes) {
   const auto start = std::chrono::steady_clock::now();
   // Two scenes, one frame each, a high learning rate and every head weighted 1 (the released
-  // λ = 0.1 for the agents, sgdrive.md §7, would leave them a tenth of the step): every term must
+  // λ = 0.1 for the agents, docs/reference/sgdrive.md §7, would leave them a tenth of the step): every term must
   // fall fast. The future agents untracked: a tracked future query reaches only within 8 m of its
   // current query's prediction, and this world's future agents are partly new ones elsewhere (its
   // future L1 stays at ~13 after falling from 22).

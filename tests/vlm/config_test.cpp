@@ -1,4 +1,4 @@
-// VlmConfig presets, strict reading, and the checkpoint tensor list (internvl3.md §1, §5).
+// VlmConfig presets, strict reading, and the checkpoint tensor list (docs/reference/internvl3.md §1, §5).
 #include <gtest/gtest.h>
 
 #include <map>

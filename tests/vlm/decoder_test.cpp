@@ -1,5 +1,5 @@
-// The Qwen2 decoder and InternVL's forward paths against naive recomputations (internvl3.md §3–§4,
-// sgdrive.md §5.2).
+// The Qwen2 decoder and InternVL's forward paths against naive recomputations (docs/reference/internvl3.md §3–§4,
+// docs/reference/sgdrive.md §5.2).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -148,7 +148,7 @@ TEST(Decoder, BlockedPositionHasNoInfluence) {
   torch::Tensor perturbed = x.clone();
   perturbed[0][blocked] += 5.0;
 
-  // Structured-style mask: causal, but no other token may read position 2 (sgdrive.md §5.1b).
+  // Structured-style mask: causal, but no other token may read position 2 (docs/reference/sgdrive.md §5.1b).
   torch::Tensor mask = causal_mask(L, 0, torch::kFloat).clone();
   for (int64_t i = 0; i < L; ++i)
     if (i != blocked) mask[0][0][i][blocked] = -INFINITY;

@@ -1,4 +1,5 @@
-// Attention, RoPE, pixel shuffle and the vision layer against their definitions (internvl3.md §2–§3).
+// Attention, RoPE, pixel shuffle and the vision layer against their definitions
+// (docs/reference/internvl3.md §2–§3).
 #include <gtest/gtest.h>
 
 #include <cmath>

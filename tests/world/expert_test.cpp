@@ -1,6 +1,6 @@
-// The ego expert (world.md §3) over many towns and logs, checked with geometry directly at every
+// The ego expert (docs/reference/world.md §3) over many towns and logs, checked with geometry directly at every
 // 10 Hz step: its footprint never touches another actor's, all four corners stay in the drivable
-// area of navsim.md §4 (roadblocks, intersections, car parks), it makes progress, its recorded
+// area of docs/reference/navsim.md §4 (roadblocks, intersections, car parks), it makes progress, its recorded
 // dynamics stay within NAVSIM's comfort bounds, and its route runs ahead without closing a loop.
 #include "world/expert.h"
 
@@ -38,7 +38,7 @@ bool in_route_block(const Map& map, MapId block, Vec2 p) {
 }
 
 // Roadblock-connector pairs whose polygons overlap by more than NAVSIM's 1 m² loop criterion
-// (navsim.md §9), by brute force over every pair with touching bounds.
+// (docs/reference/navsim.md §9), by brute force over every pair with touching bounds.
 std::set<std::pair<MapId, MapId>> overlapping_connectors(const Map& map) {
   std::set<std::pair<MapId, MapId>> pairs;
   const auto& g = map.roadblock_connectors;
@@ -142,7 +142,7 @@ TEST(Expert, MakesProgress) {
 
 TEST(Expert, RecordedDynamicsAreComfortable) {
   const auto& r = record();
-  // NAVSIM's bounds (navsim.md §5 C): lon. accel. (-4.05, 2.40), lat. 4.89, yaw rate 0.95.
+  // NAVSIM's bounds (docs/reference/navsim.md §5 C): lon. accel. (-4.05, 2.40), lat. 4.89, yaw rate 0.95.
   EXPECT_LT(r.max_abs_ax, 4.05);
   EXPECT_LT(r.max_abs_ay, 4.89);
   EXPECT_LT(r.max_yaw_rate, 0.95);

@@ -1,5 +1,6 @@
-// The expert's logs scored as NAVSIM scores its human (world.md §3, navsim.md §3-§5): a small
-// data set of a few logs, every scene's logged future simulated with the LQR tracker and bicycle.
+// The expert's logs scored as NAVSIM scores its human (docs/reference/world.md §3,
+// docs/reference/navsim.md §3-§5): a small data set of a few logs, every scene's logged future
+// simulated with the LQR tracker and bicycle.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -56,18 +57,18 @@ const HumanRecord& record() {
 
 TEST(HumanScore, EnoughScenesToMean) { EXPECT_GE(record().scenes, 60); }
 
-// Every logged future keeps all four corners in the drivable area (navsim.md §4) at every step.
+// Every logged future keeps all four corners in the drivable area (docs/reference/navsim.md §4) at every step.
 TEST(HumanScore, LoggedFutureStaysInTheDrivableArea) { EXPECT_EQ(record().log_off_road, 0); }
 
 // Simulated, NAVSIM's tracker starts every scene with straight wheels and runs wide in turns
-// (navsim.md §3.4), so a few turning scenes leave the drivable area; collisions stay rarer.
+// (docs/reference/navsim.md §3.4), so a few turning scenes leave the drivable area; collisions stay rarer.
 TEST(HumanScore, SimulatedFutureIsMostlyCompliant) {
   const HumanRecord& r = record();
   EXPECT_LE(r.collisions, r.scenes * 0.02);
   EXPECT_LE(r.off_road, r.scenes * 0.08);
 }
 
-// The expert keeps NAVSIM's straight-ahead TTC projection (navsim.md §5) clear of the cars
+// The expert keeps NAVSIM's straight-ahead TTC projection (docs/reference/navsim.md §5) clear of the cars
 // beside and across its turns, so the human fails TTC about as rarely as NAVSIM's (~0.98).
 TEST(HumanScore, SimulatedFutureRarelyClosesIn) { EXPECT_LE(record().too_close, record().scenes * 0.05); }
 

@@ -1,4 +1,4 @@
-// Camera renderer and LiDAR ray caster (world.md §5). Expected values come from the pinhole /
+// Camera renderer and LiDAR ray caster (docs/reference/world.md §5). Expected values come from the pinhole /
 // ray geometry worked out here, never from the code under test.
 #include <gtest/gtest.h>
 
@@ -86,7 +86,7 @@ TEST(CameraCalibration, IntrinsicsAndAxesFollowTheConfig) {
 
 TEST(CameraCalibration, NavsimFrontCameraMatchesNavsimFocalLength) {
   CameraConfig c = navsim_camera("cam_f0", 1920, 1080);
-  // NAVSIM's cam_f0: fx ≈ 1545 px at 1920 px (navsim.md §11.1).
+  // NAVSIM's cam_f0: fx ≈ 1545 px at 1920 px (docs/reference/navsim.md §11.1).
   EXPECT_NEAR(camera_calibration(c).intrinsics[0], 1545, 5);
   EXPECT_EQ(navsim_camera("cam_l0").yaw_deg, 55);
   EXPECT_EQ(navsim_camera("cam_b0").yaw_deg, 180);

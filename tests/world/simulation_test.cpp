@@ -1,4 +1,4 @@
-// The traffic simulation (world.md §2, §4): deterministic per seed, 2 Hz frames from a 10 Hz
+// The traffic simulation (docs/reference/world.md §2, §4): deterministic per seed, 2 Hz frames from a 10 Hz
 // world, lights cycling green -> yellow -> red, NPC vehicles that stop for red, pedestrians and
 // cyclists of the right classes and sizes, persistent track tokens, and a strict config reader.
 #include "world/simulation.h"

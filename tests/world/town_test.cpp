@@ -1,5 +1,5 @@
-// The procedural town (world.md §1) checked with geometry directly, over many seeds: lanes and
-// connectors fit their polygons and each other, the drivable area of navsim.md §4 covers them,
+// The procedural town (docs/reference/world.md §1) checked with geometry directly, over many seeds: lanes and
+// connectors fit their polygons and each other, the drivable area of docs/reference/navsim.md §4 covers them,
 // neighbours are where they claim to be, the lane graph has no dead ends, furniture stays off
 // the lanes, and the config reader is strict.
 #include "world/town.h"
@@ -67,7 +67,7 @@ struct Region {
   Bounds bounds;
 };
 
-// navsim.md §4: a point is drivable when a roadblock, intersection or car park contains it.
+// docs/reference/navsim.md §4: a point is drivable when a roadblock, intersection or car park contains it.
 struct DrivableArea {
   std::vector<Region> regions;
   explicit DrivableArea(const Map& map) {

@@ -1,4 +1,4 @@
-// The occupancy, agent and goal heads of sgdrive.md §6 and their losses, on hand-made tensors whose
+// The occupancy, agent and goal heads of docs/reference/sgdrive.md §6 and their losses, on hand-made tensors whose
 // loss values are worked out here from the definitions.
 #include <ATen/CPUGeneratorImpl.h>
 #include <gtest/gtest.h>
@@ -582,7 +582,7 @@ TEST(ImageObjectHead, SplitsClassesAndCentresInMetres) {
   EXPECT_TRUE(torch::allclose(p.centres, raw.narrow(-1, 4, 2) * ImageObjectHeadImpl::kCentreScaleM));
 }
 
-// ---- the 2b sizes against the spec's estimates ----
+// ---- the 2b sizes against docs/reference/sgdrive.md's estimates ----
 
 TEST(HeadSizes, SgDrive2bMatchesTheSpecEstimates) {
   WorldModelConfig c = load_world_model_config("sgdrive-2b");

@@ -1,4 +1,4 @@
-// The structured mask of sgdrive.md §5, by its exact pattern and by behaviour: through a small
+// The structured mask of docs/reference/sgdrive.md §5, by its exact pattern and by behaviour: through a small
 // random attention stack, perturbing one query group's inputs must leave every group that may not
 // see it unchanged under `structured` and change them under `causal`.
 #include <gtest/gtest.h>

@@ -1,5 +1,5 @@
 // World-model config (presets, strict reading, §11 switches), the world-query encoder of
-// sgdrive.md §4.2 and the query-embedding replacement of §3.
+// docs/reference/sgdrive.md §4.2 and the query-embedding replacement of §3.
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 

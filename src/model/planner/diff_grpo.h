@@ -1,4 +1,4 @@
-// DiffGRPO, SGDrive's stage 3 (sgdrive.md §9.4, ReCogDrive's algorithm): G stochastic DDIM chains
+// DiffGRPO, SGDrive's stage 3 (docs/reference/sgdrive.md §9.4, ReCogDrive's algorithm): G stochastic DDIM chains
 // per scene, rewarded by the PDM score; the advantage normalised within the group and discounted
 // per denoising step; a REINFORCE term on the Gaussian log-likelihood of every recorded transition
 // under the current planner, plus a behaviour-cloning term on chains of the frozen stage-2 planner.

@@ -1,4 +1,4 @@
-// The planner's diffusion process (sgdrive.md §8.4): the DDPM cosine schedule, forward noising for
+// The planner's diffusion process (docs/reference/sgdrive.md §8.4): the DDPM cosine schedule, forward noising for
 // the ε-prediction loss, and the DDIM sampler with its clamped x̂0 and clipped noise.
 //
 //   DiffusionSchedule schedule(100);

@@ -1,4 +1,4 @@
-// The LightningDiT stack of the planner (sgdrive.md §8.3): the timestep embedding, attention with
+// The LightningDiT stack of the planner (docs/reference/sgdrive.md §8.3): the timestep embedding, attention with
 // QK-norm and RoPE (self over the trajectory tokens, or cross to the world-query features),
 // SwiGLU, the adaLN-Zero block and the modulated final layer.
 #pragma once
@@ -31,7 +31,7 @@ TORCH_MODULE(TimestepEmbedder);
 
 // A cross-attention layer's keys (after k-norm) and values over the condition tokens,
 // [B, heads, S, head_dim]: constant over the denoising steps, so computed once per sample and
-// sampling call (sgdrive.md §10 step 5).
+// sampling call (docs/reference/sgdrive.md §10 step 5).
 struct CrossKeysValues {
   torch::Tensor keys, values;
 };

@@ -101,7 +101,7 @@ void read_config(ConfigReader& r, PlannerConfig& c) {
           c.layers);
   require(!c.condition_groups.empty(), "{}: field 'condition_groups' must name at least one group", at);
   require(c.fusion_mode == FusionMode::kConcat || c.cross_layers() == 8,
-          "{}: fusion_mode '{}' is defined for 8 cross-attention layers (16 blocks, sgdrive.md §11), not {}", at,
+          "{}: fusion_mode '{}' is defined for 8 cross-attention layers (16 blocks, docs/reference/sgdrive.md §11), not {}", at,
           fusion_mode_name(c.fusion_mode), c.cross_layers());
   const auto key_groups = c.cross_key_groups();
   for (size_t layer = 0; layer < key_groups.size(); ++layer)

@@ -1,4 +1,4 @@
-// Sizes and switches of SGDrive's DiT diffusion planner (sgdrive.md §8, §11): the encoders, the
+// Sizes and switches of SGDrive's DiT diffusion planner (docs/reference/sgdrive.md §8, §11): the encoders, the
 // LightningDiT stack, the diffusion schedule and sampler, and which world-query groups condition
 // it. Torch-free, so the CLI can read and print it.
 //

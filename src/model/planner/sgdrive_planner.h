@@ -1,4 +1,4 @@
-// SGDrive's DiT diffusion planner (sgdrive.md §8): the encoders of §8.2 around the LightningDiT
+// SGDrive's DiT diffusion planner (docs/reference/sgdrive.md §8): the encoders of §8.2 around the LightningDiT
 // stack, trained with the ε-prediction loss (§7 stage 2) and sampled with DDIM (§8.4) from
 // Gaussian noise or from the learned prior (§11 init_mode).
 //

@@ -22,7 +22,7 @@ int64_t query_chunk(int64_t batch, int64_t heads, int64_t keys, bool masked) {
 }
 
 // A mask entry below this blocks its key: -inf, or the float / bfloat16 lowest that HF-style masks
-// use (sgdrive.md §5.2). Such a key's exp(score + mask - row max) is exactly 0 in float32.
+// use (docs/reference/sgdrive.md §5.2). Such a key's exp(score + mask - row max) is exactly 0 in float32.
 constexpr double kBlocked = -1e38;
 
 // Keys 0 .. n-1 hold every key some row of mask_rows [B|1, H|1, rows, S] may see: those past it add

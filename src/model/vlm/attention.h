@@ -9,8 +9,8 @@
 namespace sgdrive::vlm {
 
 // q: [B, H, L, D]; k, v: [B, Hkv, S, D] with H a multiple of Hkv: query head h reads KV head
-// h / (H / Hkv) (GQA, internvl3.md §3). `mask`: undefined (no mask) or an additive float mask
-// broadcastable to [B, H, L, S] (0 = may attend, -inf or a large negative = blocked; sgdrive.md §5.2).
+// h / (H / Hkv) (GQA, docs/reference/internvl3.md §3). `mask`: undefined (no mask) or an additive float mask
+// broadcastable to [B, H, L, S] (0 = may attend, -inf or a large negative = blocked; docs/reference/sgdrive.md §5.2).
 // Softmax runs in float32 and is cast back to q's dtype (§3). Returns [B, H, L, D].
 torch::Tensor attention(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,
                         const torch::Tensor& mask);
@@ -32,7 +32,7 @@ double scored_pairs(const torch::Tensor& mask, int64_t heads);
 // see keys 0 .. past + i.
 torch::Tensor causal_mask(int64_t length, int64_t past, const torch::TensorOptions& options);
 
-// RoPE tables for integer positions [B, L] (internvl3.md §3): cos and sin of the angles
+// RoPE tables for integer positions [B, L] (docs/reference/internvl3.md §3): cos and sin of the angles
 // p · θ^(-2i/D), i < D/2, duplicated to D columns; computed in float32, returned as [B, 1, L, D].
 struct RopeTables {
   torch::Tensor cos, sin;

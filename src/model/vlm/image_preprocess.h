@@ -1,4 +1,4 @@
-// InternVL image preprocessing (spec/internvl3.md §6): choose a tile grid from the aspect ratio,
+// InternVL image preprocessing (docs/reference/internvl3.md §6): choose a tile grid from the aspect ratio,
 // resize with PIL's bicubic "convolution" resampler, cut row-major tiles, append a thumbnail, then
 // ToTensor + ImageNet normalisation into pixel_values [N, 3, S, S].
 //

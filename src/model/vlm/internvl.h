@@ -1,6 +1,6 @@
-// InternVL3 (internvl3.md §1–§4): vision tower → pixel shuffle → mlp1 → image rows in the Qwen2
-// sequence. Parameters carry the original checkpoint names (§5), so a safetensors file loads by
-// named_parameters(). Compute dtype follows the parameters (float32 by default; `to(kBFloat16)`
+// InternVL3 (docs/reference/internvl3.md §1–§4): vision tower → pixel shuffle → mlp1 → image rows
+// in the Qwen2 sequence. Parameters carry the original checkpoint names (§5), so a safetensors file
+// loads by named_parameters(). Compute dtype follows the parameters (float32 by default; `to(kBFloat16)`
 // works), and the device is whatever the module was moved to.
 #pragma once
 
@@ -53,8 +53,8 @@ class InternVLImpl : public torch::nn::Module {
                       int64_t image_context_id);
 
   // The decoder over embeddings [B, L, hidden] → hidden states after the final RMSNorm (the state
-  // SGDrive reads, sgdrive.md §3). mask: undefined = causal, else additive [B, 1|heads, L, past+L]
-  // float (0 / -inf, sgdrive.md §5.2); positions: undefined = past .. past+L-1; cache: optional;
+  // SGDrive reads, docs/reference/sgdrive.md §3). mask: undefined = causal, else additive [B, 1|heads, L, past+L]
+  // float (0 / -inf, docs/reference/sgdrive.md §5.2); positions: undefined = past .. past+L-1; cache: optional;
   // rows: undefined = every row's state, else only the rows [B, K] asked for (Qwen2ModelImpl).
   torch::Tensor prefill(const torch::Tensor& embeddings, const torch::Tensor& mask = {},
                         const torch::Tensor& positions = {}, KvCache* cache = nullptr, const torch::Tensor& rows = {});

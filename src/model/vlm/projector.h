@@ -1,4 +1,4 @@
-// From vision features to LLM tokens (internvl3.md §2.2–§2.3): pixel shuffle, then `mlp1`.
+// From vision features to LLM tokens (docs/reference/internvl3.md §2.2–§2.3): pixel shuffle, then `mlp1`.
 #pragma once
 
 #include <torch/torch.h>

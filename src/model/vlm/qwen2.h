@@ -1,4 +1,4 @@
-// Qwen2 decoder (internvl3.md §3): RMSNorm, GQA self-attention with q/k/v biases and rotate-half
+// Qwen2 decoder (docs/reference/internvl3.md §3): RMSNorm, GQA self-attention with q/k/v biases and rotate-half
 // RoPE, SwiGLU MLP, untied LM head. Module and parameter names are the checkpoint's (§5.4).
 #pragma once
 

@@ -1,4 +1,4 @@
-// safetensors checkpoint files (spec/internvl3.md §5.1): one file or a sharded set indexed by
+// safetensors checkpoint files (docs/reference/internvl3.md §5.1): one file or a sharded set indexed by
 // `model.safetensors.index.json`. Layout of a file: 8-byte little-endian header length N, N bytes
 // of JSON {name: {dtype, shape, data_offsets: [begin, end]}, "__metadata__": {str: str}}, then the
 // raw little-endian tensor data (offsets count from the start of that data section).

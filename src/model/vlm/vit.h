@@ -1,4 +1,4 @@
-// InternViT (internvl3.md §2.1): patch embedding + CLS + learned positions, then pre-norm
+// InternViT (docs/reference/internvl3.md §2.1): patch embedding + CLS + learned positions, then pre-norm
 // encoder layers with layer scale. Module and parameter names are the checkpoint's (§5.2).
 #pragma once
 

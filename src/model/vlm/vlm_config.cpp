@@ -62,7 +62,7 @@ void read_config(ConfigReader& r, VlmConfig& c) {
   require(v.width % v.heads == 0, "{}: vision.width {} is not a multiple of vision.heads {}", at, v.width, v.heads);
   int s = c.shuffle_factor();
   require(std::abs(1.0 / c.downsample_ratio - s) < 1e-9,
-          "{}: downsample_ratio {} must be 1/n for an integer n (pixel shuffle, internvl3.md §2.2)", at,
+          "{}: downsample_ratio {} must be 1/n for an integer n (pixel shuffle, docs/reference/internvl3.md §2.2)", at,
           c.downsample_ratio);
   require(v.grid() % s == 0, "{}: the {}×{} patch grid cannot be pixel-shuffled by downsample_ratio {}", at, v.grid(),
           v.grid(), c.downsample_ratio);
@@ -131,8 +131,8 @@ VlmConfig read_hf_vlm_config(const std::string& dir) {
   const std::string architecture = root.architecture();
   require(architecture == "InternVLChatModel", "{}: architecture '{}' is not supported (InternVLChatModel only)", path,
           architecture);
-  root.expect("select_layer", -1, -1, "the features of the last ViT layer only, internvl3.md §2");
-  root.expect<std::string>("ps_version", "v2", "v1", "pixel shuffle v2 only, internvl3.md §2.2");
+  root.expect("select_layer", -1, -1, "the features of the last ViT layer only, docs/reference/internvl3.md §2");
+  root.expect<std::string>("ps_version", "v2", "v1", "pixel shuffle v2 only, docs/reference/internvl3.md §2.2");
 
   VlmConfig c;
   c.name = std::filesystem::path(dir).filename().string();
@@ -151,7 +151,7 @@ VlmConfig read_hf_vlm_config(const std::string& dir) {
   c.vision.mlp = vision.get<int>("intermediate_size");
   c.vision.ln_eps = vision.get<double>("layer_norm_eps", 1e-6);
   c.downsample_ratio = root.get<double>("downsample_ratio");
-  c.projector.ln_eps = 1e-5;  // mlp1's nn.LayerNorm keeps torch's default eps (internvl3.md §2.3)
+  c.projector.ln_eps = 1e-5;  // mlp1's nn.LayerNorm keeps torch's default eps (docs/reference/internvl3.md §2.3)
 
   const HfConfig llm = root.section("llm_config");
   const std::string llm_architecture = llm.architecture();

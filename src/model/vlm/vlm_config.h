@@ -1,4 +1,4 @@
-// Sizes of the InternVL3 network (internvl3.md §1–§3): vision tower, pixel shuffle, projector and
+// Sizes of the InternVL3 network (docs/reference/internvl3.md §1–§3): vision tower, pixel shuffle, projector and
 // Qwen2 language model. Torch-free, so the CLI can read and print it.
 //
 // Presets in configs/model/<name>.json: `internvl3-2b` (the checkpoint's sizes) and `tiny` (same
@@ -15,7 +15,7 @@
 
 namespace sgdrive::vlm {
 
-// InternViT (internvl3.md §2).
+// InternViT (docs/reference/internvl3.md §2).
 struct VisionConfig {
   int image_size = 448;  // tile side in pixels
   int patch_size = 14;
@@ -28,12 +28,12 @@ struct VisionConfig {
   int grid() const { return image_size / patch_size; }  // patches per side
 };
 
-// mlp1 (internvl3.md §2.3): LayerNorm → Linear → GELU → Linear, into the LLM's width.
+// mlp1 (docs/reference/internvl3.md §2.3): LayerNorm → Linear → GELU → Linear, into the LLM's width.
 struct ProjectorConfig {
   double ln_eps = 1e-5;
 };
 
-// Qwen2 decoder (internvl3.md §3).
+// Qwen2 decoder (docs/reference/internvl3.md §3).
 struct LlmConfig {
   int hidden = 1536;
   int layers = 28;
@@ -81,7 +81,7 @@ VlmConfig load_vlm_config(const std::string& name_or_path);
 VlmConfig read_hf_vlm_config(const std::string& dir);
 std::vector<std::string> builtin_vlm_configs();
 
-// One parameter tensor of the checkpoint (internvl3.md §5): its name and shape.
+// One parameter tensor of the checkpoint (docs/reference/internvl3.md §5): its name and shape.
 struct TensorSpec {
   std::string name;
   std::vector<int64_t> shape;

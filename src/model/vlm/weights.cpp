@@ -166,7 +166,7 @@ LoadReport load_weights(torch::nn::Module& module, const Checkpoint& checkpoint,
   if (options.strict && !(options.ignore_unexpected ? report.sufficient() : report.complete()))
     fail("{}: checkpoint does not match the model: {}", checkpoint.path(), report.describe());
   if (report.lm_head_from_embedding)
-    spdlog::warn("{}: no {}; using {} as the output head (spec §5.4)", checkpoint.path(), kLmHead, kEmbedding);
+    spdlog::warn("{}: no {}; using {} as the output head (docs/reference/internvl3.md §5.4)", checkpoint.path(), kLmHead, kEmbedding);
 
   torch::NoGradGuard no_grad;
   for (const Copy& copy : copies) {

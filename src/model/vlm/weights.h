@@ -1,4 +1,4 @@
-// Module weights ↔ checkpoint tensors, by name (spec/internvl3.md §5). A module's parameter path
+// Module weights ↔ checkpoint tensors, by name (docs/reference/internvl3.md §5). A module's parameter path
 // is its checkpoint name (`vision_model.encoder.layers.3.attn.qkv.weight`), so loading maps every
 // checkpoint tensor onto module.named_parameters() / named_buffers() and reports, by name, what is
 // missing, unexpected or mis-shaped.
@@ -23,7 +23,7 @@ struct LoadOptions {
   // Checkpoint tensors the module lacks are skipped (listed in `unexpected`) rather than an error.
   bool ignore_unexpected = false;
   // The module's vocabulary may extend the checkpoint's: the embedding and lm_head rows the
-  // checkpoint has are copied, the rows past them are new tokens (sgdrive.md §3): their input
+  // checkpoint has are copied, the rows past them are new tokens (docs/reference/sgdrive.md §3): their input
   // embedding keeps the module's initialisation and their lm_head rows become the mean of the
   // loaded rows, as InternVL's fine-tuning does after resize_token_embeddings.
   bool grow_vocabulary = false;

@@ -1,4 +1,4 @@
-// The agent head of SGDrive's agent queries (sgdrive.md §6.2): one 7-d box and a 4-way class
+// The agent head of SGDrive's agent queries (docs/reference/sgdrive.md §6.2): one 7-d box and a 4-way class
 // (vehicle, pedestrian, bicycle, no object) per agent token, the Hungarian matching of predictions
 // to the safety-critical ground-truth boxes, and the CE + L1 loss. One instance for t, another for t+n.
 #pragma once

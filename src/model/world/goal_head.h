@@ -1,4 +1,4 @@
-// The goal head of SGDrive's goal query (sgdrive.md §6.3): the (x, y) of the t+4 s waypoint from the
+// The goal head of SGDrive's goal query (docs/reference/sgdrive.md §6.3): the (x, y) of the t+4 s waypoint from the
 // single goal-token state, with an L1 loss in metres. There is no future goal head.
 #pragma once
 

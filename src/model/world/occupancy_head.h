@@ -1,4 +1,4 @@
-// The occupancy head of SGDrive's scene queries (sgdrive.md §6.1): a VAE-style 2-D decoder
+// The occupancy head of SGDrive's scene queries (docs/reference/sgdrive.md §6.1): a VAE-style 2-D decoder
 // (`Decoder2D`, after OccWorld) from the token_grid² scene-token states to a binary voxel grid, and
 // its loss (class-weighted CE + resampled BCE). One instance for t, another for t+n.
 #pragma once

@@ -1,4 +1,4 @@
-// SGDrive's stage-1 network (sgdrive.md §1, §3–§7): the InternVL3 backbone, the world-query
+// SGDrive's stage-1 network (docs/reference/sgdrive.md §1, §3–§7): the InternVL3 backbone, the world-query
 // encoder whose output replaces the query placeholders' embeddings, one prefill under the
 // attention mask of `mask_mode`, the query states gathered per group, and the heads over them.
 //

@@ -1,4 +1,4 @@
-// The structured block-wise attention mask (sgdrive.md §5): causal over the whole sequence, each
+// The structured block-wise attention mask (docs/reference/sgdrive.md §5): causal over the whole sequence, each
 // query block bidirectional inside, no attention across categories, temporal attention inside a
 // category (future scene → current scene, future agents → current agents); built per sample and
 // ANDed with the key padding mask (§5.1b [D]).

@@ -10,7 +10,7 @@ namespace {
 
 int64_t special_id(const Tokenizer& tokenizer, const std::string& token) {
   const std::optional<int32_t> id = tokenizer.token_to_id(token);
-  require(id.has_value(), "tokenizer: no '{}' token (SGDrive needs the InternVL and world tokens, sgdrive.md §3)", token);
+  require(id.has_value(), "tokenizer: no '{}' token (SGDrive needs the InternVL and world tokens, docs/reference/sgdrive.md §3)", token);
   return *id;
 }
 

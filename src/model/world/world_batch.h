@@ -1,4 +1,4 @@
-// WorldSamples → the tensors of one SGDrive training or inference batch (sgdrive.md §2, §3, §5,
+// WorldSamples → the tensors of one SGDrive training or inference batch (docs/reference/sgdrive.md §2, §3, §5,
 // §7): token ids of the chat in the internvl2_5 template with the image and query placeholders
 // expanded, the labels of the text loss, the tiles of every front-camera frame, the ego inputs, the
 // query layout of each sample and the heads' ground truth.

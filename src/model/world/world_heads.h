@@ -1,4 +1,4 @@
-// All of SGDrive's stage-1 heads over the query states (sgdrive.md §6) and the world part of the
+// All of SGDrive's stage-1 heads over the query states (docs/reference/sgdrive.md §6) and the world part of the
 // stage-1 loss (§7). Groups with 0 tokens (or without dream_world) have no head and no loss term.
 #pragma once
 

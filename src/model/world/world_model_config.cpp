@@ -68,7 +68,7 @@ void read_config(ConfigReader& r, OccupancyDecoderConfig& c) {
   for (int ch : c.channels)
     require(group_norm_fits(ch),
             "{}: field 'channels' holds {}: a width must be a multiple of 32, or of 4 when at most 32 "
-            "(GroupNorm groups, sgdrive.md §6.1)",
+            "(GroupNorm groups, docs/reference/sgdrive.md §6.1)",
             r.where(), ch);
   for (int level : c.attention_levels)
     require(level >= 0 && level < static_cast<int>(c.channels.size()),
@@ -182,7 +182,7 @@ std::vector<std::vector<QueryGroup>> fusion_key_groups(FusionMode mode, int laye
   using G = QueryGroup;
   if (mode == FusionMode::kConcat)
     return std::vector<std::vector<G>>(layers, std::vector<G>(kAllQueryGroups.begin(), kAllQueryGroups.end()));
-  require(layers == 8, "fusion_mode {}: defined for 8 cross-attention layers (sgdrive.md §11), not {}",
+  require(layers == 8, "fusion_mode {}: defined for 8 cross-attention layers (docs/reference/sgdrive.md §11), not {}",
           mode == FusionMode::kProgressive ? "progressive" : "dedicated", layers);
   if (mode == FusionMode::kProgressive) {
     const std::vector<G> scene = {G::kOcc}, agent = {G::kOcc, G::kAgent}, goal = {G::kOcc, G::kAgent, G::kGoal},

@@ -1,4 +1,4 @@
-// Sizes and switches of SGDrive's world model (sgdrive.md §4–§7, §11): the query banks and their
+// Sizes and switches of SGDrive's world model (docs/reference/sgdrive.md §4–§7, §11): the query banks and their
 // encoder, the attention mask, the occupancy / agent / goal heads and the stage-1 loss weights.
 // Torch-free, so the CLI can read and print it.
 //

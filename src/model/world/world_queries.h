@@ -1,4 +1,4 @@
-// SGDrive's world queries (sgdrive.md §3, §4): two learnable banks (world = occ | agent | goal,
+// SGDrive's world queries (docs/reference/sgdrive.md §3, §4): two learnable banks (world = occ | agent | goal,
 // dream = future occ | future agent), the world-query encoder that fills them with visual, ego and
 // history priors, and their placement into the LLM's input embeddings.
 #pragma once
