@@ -64,6 +64,7 @@ struct EvaluateRequest {
   int threads = 0;
   std::string trajectories;  // --agent trajectories: the user's file (trajectory_file_agent.h)
   std::string submission;    // also write NAVSIM's submission pickle here (navsim/submission.h)
+  std::string submission_layout;  // "v1.1" or "v2"; empty: v1.1 when scoring PDMS alone, else v2
   SubmissionTeam team;
 };
 void run_evaluate(const EvaluateRequest& request);

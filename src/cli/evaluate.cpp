@@ -353,6 +353,11 @@ void write_submission(const EvaluateRequest& request, const std::vector<std::str
                       const std::vector<std::optional<Trajectory>>& plans) {
   Submission submission;
   submission.team = request.team;
+  // The layout of the leaderboard the metric belongs to (navsim/submission.h).
+  const bool v1 = request.submission_layout.empty()
+                      ? request.metrics == std::vector<std::string>{"pdms"}
+                      : request.submission_layout == "v1.1";
+  submission.layout = v1 ? SubmissionLayout::v1 : SubmissionLayout::v2;
   for (size_t i = 0; i < tokens.size(); ++i)
     if (plans[i]) submission.first_stage[tokens[i]] = *plans[i];
   write_file_atomic(request.submission, submission_pickle(submission));
@@ -435,6 +440,10 @@ void add_evaluate(CLI::App& app) {
                   "trajectories --trajectories FILE.pkl");
   cmd->add_option("--submission", request->submission,
                   "Also write the agent's trajectories as a NAVSIM leaderboard submission pickle (FILE.pkl)");
+  cmd->add_option("--submission-layout", request->submission_layout,
+                  "Submission: NAVSIM v1.1's layout ('predictions', the PDMS leaderboard) or v2's "
+                  "('first_stage_predictions', EPDMS); default v1.1 when scoring PDMS alone, else v2")
+      ->check(CLI::IsMember({"v1.1", "v2"}));
   cmd->add_option("--team-name", request->team.team_name, "Submission: team name")->capture_default_str();
   cmd->add_option("--authors", request->team.authors, "Submission: the team members");
   cmd->add_option("--email", request->team.email, "Submission: the corresponding member's email");

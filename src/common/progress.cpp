@@ -52,6 +52,7 @@ void Progress::draw(bool final) {
   size_t done = done_;
   double rate = elapsed > 0 ? done / elapsed : 0.0;
   std::string eta = (rate > 0 && done < total_) ? format_duration((total_ - done) / rate) : "-";
+  if (mode_ == Mode::lines) std::fflush(stdout);  // a log of both streams keeps whole lines
   std::fprintf(stderr, "%s%s  %zu/%zu %s  %.1f/s  %s %s", mode_ == Mode::terminal ? "\r\033[K" : "",
                label_.c_str(), done, total_, unit_.c_str(), rate, final ? "took" : "ETA",
                final ? format_duration(elapsed).c_str() : eta.c_str());

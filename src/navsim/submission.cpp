@@ -44,7 +44,10 @@ std::map<std::string, Trajectory> read_stage(const pickle::Value& root, const ch
   const pickle::Value* stage = root.find(key);
   if (!stage) return out;
   const std::string what = path + ": " + key;
-  for (const pickle::Value& predictions : stage->as_items(what)) {
+  // A list of {token: Trajectory} dicts; tag v1.0 pickled the one dict alone.
+  const std::vector<pickle::Value> dicts =
+      stage->is(pickle::Value::Kind::dict) ? std::vector<pickle::Value>{*stage} : stage->as_items(what);
+  for (const pickle::Value& predictions : dicts) {
     require(predictions.is(pickle::Value::Kind::dict), "{}: expected a dict of token -> Trajectory", what);
     for (const auto& [k, v] : *predictions.entries) {
       const std::string token = k.as_string(what);
@@ -86,8 +89,13 @@ std::string submission_pickle(const Submission& s) {
   w.string("email"), w.string(s.team.email);
   w.string("institution"), w.string(s.team.institution);
   w.string("country / region"), w.string(s.team.country);
-  w.string("first_stage_predictions"), write_stage(w, s.first_stage);
-  w.string("second_stage_predictions"), write_stage(w, s.second_stage);
+  if (s.layout == SubmissionLayout::v1) {
+    require(s.second_stage.empty(), "submission: NAVSIM v1.1's layout has no second stage");
+    w.string("predictions"), write_stage(w, s.first_stage);
+  } else {
+    w.string("first_stage_predictions"), write_stage(w, s.first_stage);
+    w.string("second_stage_predictions"), write_stage(w, s.second_stage);
+  }
   w.end_dict();
   return w.finish();
 }
@@ -95,15 +103,22 @@ std::string submission_pickle(const Submission& s) {
 Submission read_submission(const std::string& path) {
   const pickle::Value root = pickle::load_file(path);
   require(root.is(pickle::Value::Kind::dict), "{}: a submission is a dict, found {}", path, pickle::kind_name(root.kind));
-  require(root.find("first_stage_predictions"), "{}: no first_stage_predictions", path);
+  const bool v1 = root.find("predictions") != nullptr;
+  require(v1 != (root.find("first_stage_predictions") != nullptr),
+          "{}: expected either 'predictions' (NAVSIM v1.1) or 'first_stage_predictions' (v2)", path);
   Submission s;
+  s.layout = v1 ? SubmissionLayout::v1 : SubmissionLayout::v2;
   auto text = [&](const char* key) {
     const pickle::Value* v = root.find(key);
     return v && v->is(pickle::Value::Kind::string) ? v->text : std::string();
   };
   s.team = {text("team_name"), text("authors"), text("email"), text("institution"), text("country / region")};
-  s.first_stage = read_stage(root, "first_stage_predictions", path);
-  s.second_stage = read_stage(root, "second_stage_predictions", path);
+  if (v1) {
+    s.first_stage = read_stage(root, "predictions", path);
+  } else {
+    s.first_stage = read_stage(root, "first_stage_predictions", path);
+    s.second_stage = read_stage(root, "second_stage_predictions", path);
+  }
   return s;
 }
 

@@ -34,6 +34,12 @@ checked=$(/usr/bin/python3 "$src/tests/navsim/fixtures/submission.py" check "$tm
   fail "Python could not read the submission: $checked"
 [ "$(grep -c '^[0-9a-f]\{16\} ' <<<"$checked")" -eq "$(($(wc -l < "$tmp/cv.csv") - 1))" ] ||
   fail "the submission does not hold one trajectory per scene: $checked"
+# PDMS alone: NAVSIM v1.1's layout (the navtest leaderboard's); with EPDMS, v2's.
+grep -qx "layout v1.1" <<<"$checked" || fail "a PDMS submission is not in v1.1's layout: $checked"
+"$sgdrive" evaluate --data "$tmp/back.sqlite" --split test --agent constant_velocity --metric epdms \
+  --out "$tmp/cv2.csv" --submission "$tmp/submission2.pkl" >/dev/null 2>&1 || fail "evaluate --metric epdms --submission"
+/usr/bin/python3 "$src/tests/navsim/fixtures/submission.py" check "$tmp" "$tmp/submission2.pkl" | grep -qx "layout v2" ||
+  fail "an EPDMS submission is not in v2's layout"
 "$sgdrive" evaluate --data "$tmp/back.sqlite" --split test --from-submission "$tmp/submission.pkl" \
   --out "$tmp/from.csv" >/dev/null 2>&1 || fail "evaluate --from-submission"
 [ "$(grep -c ',True,' "$tmp/from.csv")" -eq "$(grep -c ',True,' "$tmp/cv.csv")" ] ||

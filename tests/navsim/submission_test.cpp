@@ -45,6 +45,37 @@ TEST(Submission, ReadsWhatNavsimsScriptPickles) {
   EXPECT_EQ(other.poses.size(), 4u);
   EXPECT_EQ(other.interval_s, 1.0);
   EXPECT_TRUE(s.second_stage.empty());
+  EXPECT_EQ(s.layout, SubmissionLayout::v2);
+  // NAVSIM v1.1's layout, and tag v1.0's: the same trajectories.
+  for (const char* name : {"submission_v1.pkl", "submission_v1_0.pkl"}) {
+    const Submission v1 = read_submission((folder() / name).string());
+    EXPECT_EQ(v1.layout, SubmissionLayout::v1) << name;
+    ASSERT_EQ(v1.first_stage.size(), 3u) << name;
+    EXPECT_EQ(v1.first_stage.at("fedcba9876543210").poses[7].x, t.poses[7].x) << name;
+    EXPECT_EQ(v1.team.team_name, "team");
+  }
+}
+
+// What fixtures/submission.py's `check` prints of `submission` written to a file; "" (with a
+// failure) when Python fails.
+std::string python_reads(const Submission& submission) {
+  const fs::path file = folder() / "ours.pkl";
+  write_file_atomic(file.string(), submission_pickle(submission));
+  const std::string command = "/usr/bin/python3 " + std::string(SGDRIVE_SOURCE_DIR) +
+                              "/tests/navsim/fixtures/submission.py check " + folder().string() + " " + file.string();
+  FILE* pipe = popen(command.c_str(), "r");
+  if (!pipe) {
+    ADD_FAILURE() << "cannot run " << command;
+    return "";
+  }
+  std::string output;
+  char buffer[256];
+  while (fgets(buffer, sizeof buffer, pipe)) output += buffer;
+  if (pclose(pipe) != 0) {
+    ADD_FAILURE() << output;
+    return "";
+  }
+  return output;
 }
 
 TEST(Submission, PythonReadsWhatIsWrittenHere) {
@@ -55,23 +86,24 @@ TEST(Submission, PythonReadsWhatIsWrittenHere) {
     for (int i = 1; i <= 8; ++i) t.poses.push_back(SE2(2.0 * i + k, 0.25 * i, 0.0625 * i));
     s.first_stage[k ? "bbbbbbbbbbbbbbbb" : "aaaaaaaaaaaaaaaa"] = t;
   }
-  const fs::path file = folder() / "ours.pkl";
-  write_file_atomic(file.string(), submission_pickle(s));
-  const std::string command = "/usr/bin/python3 " + std::string(SGDRIVE_SOURCE_DIR) +
-                              "/tests/navsim/fixtures/submission.py check " + folder().string() + " " + file.string();
-  FILE* pipe = popen(command.c_str(), "r");
-  ASSERT_NE(pipe, nullptr);
-  std::string output;
-  char buffer[256];
-  while (fgets(buffer, sizeof buffer, pipe)) output += buffer;
-  EXPECT_EQ(pclose(pipe), 0) << output;
-  EXPECT_EQ(output,
+  EXPECT_EQ(python_reads(s),
             "team sgdrive Somewhere\n"
+            "layout v2\n"
             "aaaaaaaaaaaaaaaa 16.0 2.0 0.5\n"
             "bbbbbbbbbbbbbbbb 17.0 2.0 0.5\n"
             "second 0\n");
   // And sgdrive reads its own file back.
-  EXPECT_EQ(read_submission(file.string()).first_stage.at("bbbbbbbbbbbbbbbb").poses[7].x, 17.0);
+  EXPECT_EQ(read_submission((folder() / "ours.pkl").string()).first_stage.at("bbbbbbbbbbbbbbbb").poses[7].x, 17.0);
+
+  // NAVSIM v1.1's layout ('predictions'), as the PDMS leaderboard reads it.
+  s.layout = SubmissionLayout::v1;
+  EXPECT_EQ(python_reads(s),
+            "team sgdrive Somewhere\n"
+            "layout v1.1\n"
+            "aaaaaaaaaaaaaaaa 16.0 2.0 0.5\n"
+            "bbbbbbbbbbbbbbbb 17.0 2.0 0.5\n");
+  s.second_stage = s.first_stage;
+  EXPECT_THROW(submission_pickle(s), Error);  // v1.1 has no second stage
 }
 
 TEST(Submission, BadSubmissionsNameFileAndToken) {
