@@ -1,8 +1,8 @@
-// sgdrive tokenize: text <-> token ids with a tokenizer.json or a preset, and the reproducible
-// recipe of the tiny model's tokenizer (configs/tokenizer/tiny.json):
+// sgdrive tokenize: text <-> token ids with a tokenizer.json or a preset, and the recipe of the
+// tiny model's kind of tokenizer (configs/tokenizer/README.md):
 //
 //   sgdrive tokenize corpus --out corpus.txt --text docs/reference/sgdrive.md
-//   sgdrive tokenize train --corpus corpus.txt --vocab-size 2048 --out configs/tokenizer/tiny.json
+//   sgdrive tokenize train --corpus corpus.txt --vocab-size 2048 --out tokenizer.json
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
@@ -12,6 +12,7 @@
 #include "cli/commands.h"
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "features/prompt.h"
 #include "text/bpe_trainer.h"
 #include "text/chat_template.h"
 #include "text/tokenizer.h"
@@ -24,85 +25,35 @@ namespace sgdrive::cli {
 namespace {
 
 // ---------------------------------------------------------------------------------------------
-// The tokenizer corpus: the project's own text. A plausible rendering of the SGDrive prompt
-// (docs/reference/sgdrive.md §2.5: system message, history lines, command, [PT, ...] answer) with the world's
-// driving QA (docs/reference/world.md §6), then any text files given (the world's wording alone allows only ~600
-// merges; the SGDrive spec's prose fills the tiny vocabulary). It only has to give the tiny
-// tokenizer the right words and number shapes; the model's prompt builder lives with the features.
+// The tokenizer corpus: the project's own text. SGDrive's prompt and answer as the model sees them
+// (features/prompt.h, docs/reference/sgdrive.md §2.5) with the world's driving QA
+// (docs/reference/world.md §6), then any text files given (the world's wording alone allows only
+// ~600 merges). It only has to give the tiny tokenizer the right words and number shapes.
 
-constexpr int kHistory = 4;  // -t-3 .. -t-0 (docs/reference/sgdrive.md §2.5)
-constexpr int kFuture = 8;   // 8 waypoints at 0.5 s (docs/reference/sgdrive.md §2.6)
-
-const char* kSystemMessage =
-    "You are a vehicle trajectory prediction model for autonomous driving. Your task is to predict the ego "
-    "vehicle's 4-second future trajectory based on the following inputs: multi-view images from 8 cameras, ego "
-    "vehicle position states, and discrete navigation commands. The input provides a 2-second history, and your "
-    "output should ensure safe trajectory planning. The predicted trajectory is scored with the PDM score, built "
-    "from six sub-metrics:\n"
-    "- NC (no at-fault collisions): avoid any collision the ego vehicle is responsible for.\n"
-    "- DAC (drivable area compliance): keep the vehicle inside the drivable area.\n"
-    "- TTC (time to collision): keep a safe time to collision with other road users.\n"
-    "- EP (ego progress): make progress along the route.\n"
-    "- Comfort: keep acceleration and jerk within comfortable bounds.\n"
-    "- DDC (driving direction compliance): do not drive against the traffic direction.\n"
-    "PDMS = NC * DAC * (5 * TTC + 5 * EP + 2 * Comfort + 0 * DDC) / 12. The score is computed from a "
-    "non-reactive 4-second simulation in which an LQR controller tracks the trajectory and the other actors "
-    "replay their logged motion.";
-
-// docs/reference/sgdrive.md §2.5: signed with two decimals ("+1.23"), or "0.0" when |v| <= 0.01.
-std::string format_number(double v) { return std::abs(v) <= 0.01 ? "0.0" : fmt::format("{:+.2f}", v); }
-
-std::string format_pose(const SE2& p) {
-  return fmt::format("({}, {}, {})", format_number(p.x), format_number(p.y), format_number(p.heading));
-}
-
-const char* command_text(DrivingCommand c) {
-  switch (c) {
-    case DrivingCommand::left: return "TURN LEFT";
-    case DrivingCommand::forward: return "GO STRAIGHT";
-    case DrivingCommand::right: return "TURN RIGHT";
-    default: return "UNKNOWN";
-  }
-}
+constexpr int kFuture = 8;  // 8 waypoints at 0.5 s (docs/reference/sgdrive.md §2.6)
 
 // Poses of frames [first, last] in the ego frame of frame `now`.
-std::vector<SE2> relative_poses(const Log& log, int now, int first, int last) {
+Trajectory relative_poses(const Log& log, int now, int first, int last) {
   SE2 inverse = log.frames[now].ego.pose.inverse();
-  std::vector<SE2> out;
+  Trajectory out;
   for (int i = first; i <= last; ++i) {
     SE2 p = inverse * log.frames[i].ego.pose;
-    out.push_back({p.x, p.y, wrap_angle(p.heading)});
+    out.poses.push_back({p.x, p.y, wrap_angle(p.heading)});
   }
   return out;
 }
 
-// One training sample: system, user turn (4 camera blocks, history, command, output rules,
-// world and dream query blocks; added tokens are not learned, one of each suffices) and answer.
+// One training sample: system, user turn (4 camera blocks, history, command, output rules, one
+// world and one dream query token: added tokens are not learned) and answer.
 std::string sgdrive_sample(const Log& log, int now) {
-  std::string history;
-  std::vector<SE2> past = relative_poses(log, now, now - kHistory + 1, now);
-  for (int k = 0; k < kHistory; ++k) history += fmt::format(" -t-{}: {}", kHistory - 1 - k, format_pose(past[k]));
-  std::string user;
-  for (int camera = 0; camera < 4; ++camera) user += image_token_block(1);
-  user += fmt::format(
-      "\nAs an autonomous driving system, predict the vehicle's trajectory based on:\n"
-      "1. Visual perception from the front camera view over the last {} timesteps\n"
-      "2. Historical motion context (last {} timesteps):{}\n"
-      "3. Active navigation command: [{}]\n"
-      "Output requirements:\n"
-      "- Predict {} future trajectory points\n"
-      "- Each point format: (x:float, y:float, heading:float)\n"
-      "- Use [PT, ...] to encapsulate the trajectory\n"
-      "- Maintain numerical precision to 2 decimal places\n"
-      "<world><WORLD TOKEN></world>\n<dream><DREAM TOKEN></dream>",
-      kHistory, kHistory, history, command_text(log.frames[now].command), kFuture);
-  std::string answer = "Here is the planning trajectory [PT";
-  for (const SE2& p : relative_poses(log, now, now + 1, now + kFuture)) answer += ", " + format_pose(p);
-  answer += "].";
+  const Trajectory history = relative_poses(log, now, now - Scene::kNumHistoryFrames + 1, now);
+  const QueryCounts one_of_each{1, 0, 0, true};
   ChatPrompt prompt;
-  prompt.system = kSystemMessage;
-  prompt.question = user;
-  return build_chat_prompt(prompt, 1) + answer + "<|im_end|>\n";
+  prompt.system = system_message();
+  prompt.question = user_prompt(history, log.frames[now].command, 4, one_of_each);
+  prompt.image_tiles = {1, 1, 1, 1};  // each <image> becomes <img><IMG_CONTEXT></img>
+  return build_chat_prompt(prompt, 1) + trajectory_answer(relative_poses(log, now, now + 1, now + kFuture)) +
+         "<|im_end|>\n";
 }
 
 // Logs of the world preset (one town each, sensors skipped), every frame's QA and an SGDrive sample
@@ -119,7 +70,7 @@ std::string tokenizer_corpus(const std::string& world, int logs) {
       log.frames.push_back(record_frame(simulated.frames[i], make_token(derive_seed(seed, 2 + i)), preset.annotation_range_m));
     for (int i = 0; i < int(log.frames.size()); ++i) {
       for (const QAPair& qa : make_qa(log, i, *map)) corpus += qa.question + "\n" + qa.answer + "\n";
-      if (i >= kHistory - 1 && i + kFuture < int(log.frames.size())) corpus += sgdrive_sample(log, i);
+      if (i >= Scene::kNumHistoryFrames - 1 && i + kFuture < int(log.frames.size())) corpus += sgdrive_sample(log, i);
     }
   }
   return corpus;
