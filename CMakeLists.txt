@@ -92,10 +92,14 @@ sgdrive_library(sgdrive_train train sgdrive_model sgdrive_agents sgdrive_feature
                 ${TORCH_LIBRARIES})
 target_precompile_headers(sgdrive_train REUSE_FROM sgdrive_model)
 
+# The benchmark loop of `sgdrive evaluate` and the demo: torch-free code, linking the learned agents
+# of train/.
+sgdrive_library(sgdrive_evaluation evaluation sgdrive_agents sgdrive_metrics sgdrive_navsim sgdrive_train)
+
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/cli/*.cpp)
 add_executable(sgdrive ${cli_srcs})
 target_link_libraries(sgdrive PRIVATE sgdrive_world sgdrive_agents sgdrive_navsim sgdrive_report sgdrive_model sgdrive_train
-                      CLI11::CLI11)
+                      sgdrive_evaluation CLI11::CLI11)
 sgdrive_fast_allocator(sgdrive)
 
 option(SGDRIVE_TESTS "Build the tests" ON)
@@ -132,6 +136,8 @@ if(SGDRIVE_TESTS)
       sgdrive_torch_target(test_${dir})
     endif()
   endforeach()
+  sgdrive_tests(evaluation sgdrive_evaluation sgdrive_world)  # scores a small generated world
+  sgdrive_fast_allocator(test_evaluation)
   sgdrive_tests(train sgdrive_train sgdrive_world)  # needs a small world to train on
   if(TARGET test_train)
     sgdrive_torch_target(test_train)

@@ -24,6 +24,7 @@ BOXES = {
     "metrics/":  (460, 340, False, ["metric cache, LQR,", "PDMS, EPDMS"]),
     "agents/":   (670, 340, False, ["human, const. vel.,", "PDM-Closed, files"]),
     "report/":   (670, 200, False, ["bird's-eye figures,", "plots, tables"]),
+    "evaluation/": (880, 200, False, ["the benchmark loop,", "CSVs, submissions"]),
     "cli/":      (880, 340, False, ["the sgdrive command,", "one file a subcommand"]),
     "geometry/": (40, 340, False, ["SE2, polylines,", "boxes, GEOS"]),
 }
@@ -31,7 +32,8 @@ BOXES = {
 ARROWS = [
     ("world/", "scene/"), ("navsim/", "scene/"), ("scene/", "features/"), ("text/", "features/"),
     ("features/", "model/"), ("model/", "train/"), ("scene/", "metrics/"), ("metrics/", "agents/"),
-    ("navsim/", "agents/"), ("agents/", "train/"), ("train/", "cli/"), ("agents/", "cli/"),
+    ("navsim/", "agents/"), ("agents/", "train/"), ("train/", "evaluation/"), ("agents/", "evaluation/"),
+    ("evaluation/", "cli/"),
     ("report/", "cli/"), ("geometry/", "scene/"), ("features/", "report/"),
 ]
 

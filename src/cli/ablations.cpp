@@ -9,6 +9,8 @@
 #include "common/atomic_file.h"
 #include "common/config.h"
 #include "common/presets.h"
+#include "evaluation/evaluate.h"
+#include "evaluation/results.h"
 #include "train/sgdrive_agent.h"
 #include "train/world_train.h"
 

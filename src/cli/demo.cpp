@@ -17,6 +17,8 @@
 #include "common/error.h"
 #include "common/image.h"
 #include "common/presets.h"
+#include "evaluation/evaluate.h"
+#include "evaluation/results.h"
 #include "report/bev.h"
 #include "report/markdown.h"
 #include "report/plot.h"
