@@ -95,11 +95,13 @@ target_precompile_headers(sgdrive_train REUSE_FROM sgdrive_model)
 # The benchmark loop of `sgdrive evaluate` and the demo: torch-free code, linking the learned agents
 # of train/.
 sgdrive_library(sgdrive_evaluation evaluation sgdrive_agents sgdrive_metrics sgdrive_navsim sgdrive_train)
+# The demo's pipeline, its ablations and its report.
+sgdrive_library(sgdrive_pipeline pipeline sgdrive_evaluation sgdrive_report sgdrive_world sgdrive_train)
 
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/cli/*.cpp)
 add_executable(sgdrive ${cli_srcs})
 target_link_libraries(sgdrive PRIVATE sgdrive_world sgdrive_agents sgdrive_navsim sgdrive_report sgdrive_model sgdrive_train
-                      sgdrive_evaluation CLI11::CLI11)
+                      sgdrive_evaluation sgdrive_pipeline CLI11::CLI11)
 sgdrive_fast_allocator(sgdrive)
 
 option(SGDRIVE_TESTS "Build the tests" ON)

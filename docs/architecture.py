@@ -9,7 +9,7 @@ libtorch.
 """
 from pathlib import Path
 
-W, H = 1120, 520
+W, H = 1120, 600
 BOX_W, BOX_H = 150, 64
 
 # name: (x, y, torch, lines under the name)
@@ -25,7 +25,8 @@ BOXES = {
     "agents/":   (670, 340, False, ["human, const. vel.,", "PDM-Closed, files"]),
     "report/":   (670, 200, False, ["bird's-eye figures,", "plots, tables"]),
     "evaluation/": (880, 200, False, ["the benchmark loop,", "CSVs, submissions"]),
-    "cli/":      (880, 340, False, ["the sgdrive command,", "one file a subcommand"]),
+    "pipeline/": (880, 340, False, ["the demo: stages,", "ablations, report"]),
+    "cli/":      (670, 470, False, ["the sgdrive command,", "one file a subcommand"]),
     "geometry/": (40, 340, False, ["SE2, polylines,", "boxes, GEOS"]),
 }
 
@@ -33,8 +34,8 @@ ARROWS = [
     ("world/", "scene/"), ("navsim/", "scene/"), ("scene/", "features/"), ("text/", "features/"),
     ("features/", "model/"), ("model/", "train/"), ("scene/", "metrics/"), ("metrics/", "agents/"),
     ("navsim/", "agents/"), ("agents/", "train/"), ("train/", "evaluation/"), ("agents/", "evaluation/"),
-    ("evaluation/", "cli/"),
-    ("report/", "cli/"), ("geometry/", "scene/"), ("features/", "report/"),
+    ("evaluation/", "cli/"), ("pipeline/", "cli/"), ("evaluation/", "pipeline/"),
+    ("report/", "pipeline/"), ("geometry/", "scene/"), ("features/", "report/"),
 ]
 
 

@@ -29,16 +29,6 @@ void add_launch(CLI::App& app);
 // same outputs.
 void require_distributable(const CLI::App& app);
 
-// Shared by generate and demo: prints what was generated.
-struct GenerateRequest {
-  std::string preset = "tiny";
-  std::string out;
-  int64_t seed = -1;  // -1: the preset's seed
-  int threads = 0;
-};
-void run_generate(const GenerateRequest& request);
-void print_dataset_info(const std::string& path);
-
 // The --noise and --text-decoding options of the learned agents (evaluation/agent_factory.h), for
 // evaluate and plan.
 void add_agent_options(CLI::App& cmd, AgentOptions& options);

@@ -6,15 +6,22 @@
 #include "world/generate.h"
 
 namespace sgdrive::cli {
+namespace {
+
+struct GenerateRequest {
+  std::string preset = "tiny";
+  std::string out;
+  int64_t seed = -1;  // -1: the preset's seed
+  int threads = 0;
+};
 
 void run_generate(const GenerateRequest& request) {
   WorldPreset preset = load_world_preset(request.preset);
   if (request.seed >= 0) preset.seed = uint64_t(request.seed);
-  GenerateSummary summary = generate_dataset(preset, request.out, request.threads);
-  fmt::print("wrote {} ({:.1f} MB) in {:.1f} s: {} scenes kept, {} filtered, {:.1f} scenes/s\n", request.out,
-             summary.bytes / 1e6, summary.seconds, summary.total_scenes(), summary.total_filtered(),
-             (summary.total_scenes() + summary.total_filtered()) / std::max(summary.seconds, 1e-9));
+  fmt::print("{}\n", generation_line(generate_dataset(preset, request.out, request.threads), request.out));
 }
+
+}  // namespace
 
 void add_generate(CLI::App& app) {
   auto request = std::make_shared<GenerateRequest>();

@@ -8,6 +8,7 @@
 #include "scene/dataset.h"
 
 namespace sgdrive::cli {
+namespace {
 
 void print_dataset_info(const std::string& path) {
   Dataset data(path);
@@ -50,6 +51,8 @@ void print_dataset_info(const std::string& path) {
   if (sensors.empty()) fmt::print("  none\n");
   for (const auto& [name, description] : sensors) fmt::print("  {:<8} {}\n", name, description);
 }
+
+}  // namespace
 
 void add_info(CLI::App& app) {
   auto path = std::make_shared<std::string>();

@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 
@@ -207,6 +208,12 @@ Scene simulated_scene(uint64_t town_seed, const std::string& town_name, uint64_t
   for (int k = 0; k < Scene::kNumFrames; ++k) scene.frames.push_back(record_frame(log.frames.at(k), make_token(k), 80));
   scene.metadata.token = scene.current().token;
   return scene;
+}
+
+std::string generation_line(const GenerateSummary& summary, const std::string& out_path) {
+  return fmt::format("wrote {} ({:.1f} MB) in {:.1f} s: {} scenes kept, {} filtered, {:.1f} scenes/s", out_path,
+                     summary.bytes / 1e6, summary.seconds, summary.total_scenes(), summary.total_filtered(),
+                     (summary.total_scenes() + summary.total_filtered()) / std::max(summary.seconds, 1e-9));
 }
 
 }  // namespace sgdrive

@@ -28,6 +28,8 @@ struct GenerateSummary {
 };
 
 GenerateSummary generate_dataset(const WorldPreset& preset, const std::string& out_path, int threads);
+// "wrote OUT (85.8 MB) in 5.0 s: 799 scenes kept, 57 filtered, 169.9 scenes/s".
+std::string generation_line(const GenerateSummary& summary, const std::string& out_path);
 
 // A recorded frame from a snapshot: agents within `annotation_range_m` expressed in the ego frame
 // in NAVSIM's box layout (docs/reference/navsim.md §11.1). Sensors and QA are added by the caller.

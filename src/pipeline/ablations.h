@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-namespace sgdrive::cli {
+namespace sgdrive {
 
 struct AblationInputs {
   std::string out;          // the demo folder: runs go to OUT/runs/ablations/<label>/, scores to OUT/eval/
@@ -26,4 +26,4 @@ struct AblationResult {
 // test split with PDMS and EPDMS.
 std::vector<AblationResult> run_ablations(const AblationInputs& inputs);
 
-}  // namespace sgdrive::cli
+}  // namespace sgdrive

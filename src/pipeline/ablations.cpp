@@ -1,11 +1,10 @@
-#include "cli/ablations.h"
+#include "pipeline/ablations.h"
 
 #include <fmt/format.h>
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
-#include "cli/commands.h"
 #include "common/atomic_file.h"
 #include "common/config.h"
 #include "common/presets.h"
@@ -14,7 +13,7 @@
 #include "train/sgdrive_agent.h"
 #include "train/world_train.h"
 
-namespace sgdrive::cli {
+namespace sgdrive {
 namespace {
 
 namespace fs = std::filesystem;
@@ -113,4 +112,4 @@ std::vector<AblationResult> run_ablations(const AblationInputs& in) {
   return results;
 }
 
-}  // namespace sgdrive::cli
+}  // namespace sgdrive
