@@ -51,7 +51,7 @@ add_custom_command(OUTPUT ${presets_cpp}
 target_sources(sgdrive_common PRIVATE ${presets_cpp})
 sgdrive_library(sgdrive_geometry geometry sgdrive_common GEOS::geos_c)
 sgdrive_library(sgdrive_scene scene sgdrive_geometry SQLite::SQLite3)
-sgdrive_library(sgdrive_world world sgdrive_scene)
+sgdrive_library(sgdrive_simworld simworld sgdrive_scene)
 sgdrive_library(sgdrive_metrics metrics sgdrive_scene)
 sgdrive_library(sgdrive_navsim navsim sgdrive_scene)  # NAVSIM / OpenScene formats (docs/reference/navsim.md §11)
 sgdrive_library(sgdrive_agents agents sgdrive_metrics sgdrive_navsim)  # navsim: submission pickles
@@ -88,7 +88,7 @@ endfunction()
 
 # Training (optimiser, schedules, checkpoints, the ego-MLP baseline, the world figure of a run): a
 # torch target like model/.
-sgdrive_library(sgdrive_train train sgdrive_model sgdrive_agents sgdrive_features sgdrive_report sgdrive_world
+sgdrive_library(sgdrive_train train sgdrive_model sgdrive_agents sgdrive_features sgdrive_report sgdrive_simworld
                 ${TORCH_LIBRARIES})
 target_precompile_headers(sgdrive_train REUSE_FROM sgdrive_model)
 
@@ -96,11 +96,11 @@ target_precompile_headers(sgdrive_train REUSE_FROM sgdrive_model)
 # of train/.
 sgdrive_library(sgdrive_evaluation evaluation sgdrive_agents sgdrive_metrics sgdrive_navsim sgdrive_train)
 # The demo's pipeline, its ablations and its report.
-sgdrive_library(sgdrive_pipeline pipeline sgdrive_evaluation sgdrive_report sgdrive_world sgdrive_train)
+sgdrive_library(sgdrive_pipeline pipeline sgdrive_evaluation sgdrive_report sgdrive_simworld sgdrive_train)
 
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/cli/*.cpp)
 add_executable(sgdrive ${cli_srcs})
-target_link_libraries(sgdrive PRIVATE sgdrive_world sgdrive_agents sgdrive_navsim sgdrive_report sgdrive_model sgdrive_train
+target_link_libraries(sgdrive PRIVATE sgdrive_simworld sgdrive_agents sgdrive_navsim sgdrive_report sgdrive_model sgdrive_train
                       sgdrive_evaluation sgdrive_pipeline CLI11::CLI11)
 sgdrive_fast_allocator(sgdrive)
 
@@ -125,12 +125,12 @@ if(SGDRIVE_TESTS)
   sgdrive_tests(common sgdrive_common)
   sgdrive_tests(geometry sgdrive_geometry)
   sgdrive_tests(scene sgdrive_scene)
-  sgdrive_tests(world sgdrive_world sgdrive_metrics)
-  sgdrive_tests(metrics sgdrive_metrics sgdrive_world)
-  sgdrive_tests(navsim sgdrive_navsim sgdrive_world)  # world: data sets to export and import again
-  sgdrive_tests(agents sgdrive_agents sgdrive_world)
+  sgdrive_tests(simworld sgdrive_simworld sgdrive_metrics)
+  sgdrive_tests(metrics sgdrive_metrics sgdrive_simworld)
+  sgdrive_tests(navsim sgdrive_navsim sgdrive_simworld)  # world: data sets to export and import again
+  sgdrive_tests(agents sgdrive_agents sgdrive_simworld)
   sgdrive_tests(report sgdrive_report)
-  sgdrive_tests(features sgdrive_features sgdrive_world)
+  sgdrive_tests(features sgdrive_features sgdrive_simworld)
   sgdrive_tests(text sgdrive_text)
   foreach(dir vlm vlm_io world_model planner)  # the network; its checkpoint files and image preprocessing; the world model; the planner
     sgdrive_tests(${dir} sgdrive_model)
@@ -138,9 +138,9 @@ if(SGDRIVE_TESTS)
       sgdrive_torch_target(test_${dir})
     endif()
   endforeach()
-  sgdrive_tests(evaluation sgdrive_evaluation sgdrive_world)  # scores a small generated world
+  sgdrive_tests(evaluation sgdrive_evaluation sgdrive_simworld)  # scores a small generated world
   sgdrive_fast_allocator(test_evaluation)
-  sgdrive_tests(train sgdrive_train sgdrive_world)  # needs a small world to train on
+  sgdrive_tests(train sgdrive_train sgdrive_simworld)  # needs a small world to train on
   if(TARGET test_train)
     sgdrive_torch_target(test_train)
   endif()
@@ -180,12 +180,12 @@ endif()
 find_package(benchmark QUIET)
 if(benchmark_FOUND)
   add_executable(bench_world EXCLUDE_FROM_ALL ${CMAKE_SOURCE_DIR}/bench/world_bench.cpp)
-  target_link_libraries(bench_world PRIVATE sgdrive_world benchmark::benchmark)
+  target_link_libraries(bench_world PRIVATE sgdrive_simworld benchmark::benchmark)
   add_executable(bench_metrics EXCLUDE_FROM_ALL ${CMAKE_SOURCE_DIR}/bench/metrics_bench.cpp)
-  target_link_libraries(bench_metrics PRIVATE sgdrive_metrics sgdrive_world benchmark::benchmark)
+  target_link_libraries(bench_metrics PRIVATE sgdrive_metrics sgdrive_simworld benchmark::benchmark)
 endif()
 
 # The cross-check against NAVSIM's own Python (tools/navsim_check/README.md): built on request only,
 # `cmake --build build --target navsim_check`.
 add_executable(navsim_check EXCLUDE_FROM_ALL ${CMAKE_SOURCE_DIR}/tools/navsim_check/driver.cpp)
-target_link_libraries(navsim_check PRIVATE sgdrive_metrics sgdrive_world)
+target_link_libraries(navsim_check PRIVATE sgdrive_metrics sgdrive_simworld)

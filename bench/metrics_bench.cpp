@@ -13,7 +13,7 @@
 #include "metrics/epdms_scorer.h"
 #include "metrics/pdm_closed.h"
 #include "metrics/scorer.h"
-#include "world/generate.h"
+#include "simworld/generate.h"
 
 namespace sgdrive {
 namespace {

@@ -1,12 +1,12 @@
-// Throughput of the synthetic world's parts, one core each (docs/reference/world.md §7: navtest on 2 cores in
+// Throughput of the synthetic world's parts, one core each (docs/reference/simworld.md §7: navtest on 2 cores in
 // minutes). Run: cmake --build build --target bench_world && build/bench_world
 #include <benchmark/benchmark.h>
 
 #include "scene/dataset.h"
-#include "world/generate.h"
-#include "world/sensors.h"
-#include "world/simulation.h"
-#include "world/town.h"
+#include "simworld/generate.h"
+#include "simworld/sensors.h"
+#include "simworld/simulation.h"
+#include "simworld/town.h"
 
 namespace sgdrive {
 namespace {

@@ -14,12 +14,12 @@ BOX_W, BOX_H = 150, 64
 
 # name: (x, y, torch, lines under the name)
 BOXES = {
-    "world/":    (40, 60, False, ["synthetic towns,", "traffic, sensors"]),
+    "simworld/":    (40, 60, False, ["synthetic towns,", "traffic, sensors"]),
     "navsim/":   (40, 200, False, ["OpenScene / nuPlan", "import, export"]),
     "scene/":    (250, 130, False, ["Map, Log, Frame,", "Scene; data set file"]),
     "features/": (460, 60, False, ["model inputs and", "training targets"]),
     "text/":     (460, 200, False, ["Qwen2 tokenizer,", "chat template"]),
-    "model/":    (670, 60, True, ["vlm/ world/ planner/", "InternVL3, SGDrive"]),
+    "model/":    (670, 60, True, ["vlm/ world_model/ planner/", "InternVL3, SGDrive"]),
     "train/":    (880, 60, True, ["stages 1-3, ego MLP,", "learned agents, c10d"]),
     "metrics/":  (460, 340, False, ["metric cache, LQR,", "PDMS, EPDMS"]),
     "agents/":   (670, 340, False, ["human, const. vel.,", "PDM-Closed, files"]),
@@ -31,7 +31,7 @@ BOXES = {
 }
 
 ARROWS = [
-    ("world/", "scene/"), ("navsim/", "scene/"), ("scene/", "features/"), ("text/", "features/"),
+    ("simworld/", "scene/"), ("navsim/", "scene/"), ("scene/", "features/"), ("text/", "features/"),
     ("features/", "model/"), ("model/", "train/"), ("scene/", "metrics/"), ("metrics/", "agents/"),
     ("navsim/", "agents/"), ("agents/", "train/"), ("train/", "evaluation/"), ("agents/", "evaluation/"),
     ("evaluation/", "cli/"), ("pipeline/", "cli/"), ("evaluation/", "pipeline/"),

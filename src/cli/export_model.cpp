@@ -12,7 +12,7 @@ void add_export_model(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "export-model",
       "Write a stage-1 run (sgdrive train world) as a Hugging Face model directory: config.json, model.safetensors "
-      "(the VLM under InternVL's names), sgdrive_world.safetensors (world queries, encoder, heads), tokenizer files. "
+      "(the VLM under InternVL's names), sgdrive_simworld.safetensors (world queries, encoder, heads), tokenizer files. "
       "chat, bench vlm and train world read it with --model");
   cmd->add_option("--run", request->run, "The stage-1 run folder")->required()->check(CLI::ExistingDirectory);
   cmd->add_option("--out", request->out, "The model directory to write (must not exist)")->required();

@@ -1,9 +1,9 @@
-// sgdrive generate: synthetic towns and logs -> one dataset file (docs/reference/world.md).
+// sgdrive generate: synthetic towns and logs -> one dataset file (docs/reference/simworld.md).
 #include <fmt/format.h>
 
 #include "cli/commands.h"
 #include "common/config.h"
-#include "world/generate.h"
+#include "simworld/generate.h"
 
 namespace sgdrive::cli {
 namespace {

@@ -42,7 +42,7 @@ void print_dataset_info(const std::string& path) {
   }
 
   if (!filtered.empty()) {
-    fmt::print("\nfiltered scenes and why (the synthetic world: trivial, docs/reference/world.md §4; NAVSIM: no route)\n");
+    fmt::print("\nfiltered scenes and why (the synthetic world: trivial, docs/reference/simworld.md §4; NAVSIM: no route)\n");
     for (const auto& [split, reasons] : filtered_by)
       for (const auto& [reason, count] : reasons) fmt::print("  {:<8} {:<20} {:>7}\n", split, reason, count);
   }

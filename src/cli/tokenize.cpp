@@ -16,10 +16,10 @@
 #include "text/bpe_trainer.h"
 #include "text/chat_template.h"
 #include "text/tokenizer.h"
-#include "world/generate.h"
-#include "world/preset.h"
-#include "world/qa.h"
-#include "world/town.h"
+#include "simworld/generate.h"
+#include "simworld/preset.h"
+#include "simworld/qa.h"
+#include "simworld/town.h"
 
 namespace sgdrive::cli {
 namespace {
@@ -27,7 +27,7 @@ namespace {
 // ---------------------------------------------------------------------------------------------
 // The tokenizer corpus: the project's own text. SGDrive's prompt and answer as the model sees them
 // (features/prompt.h, docs/reference/sgdrive.md §2.5) with the world's driving QA
-// (docs/reference/world.md §6), then any text files given (the world's wording alone allows only
+// (docs/reference/simworld.md §6), then any text files given (the world's wording alone allows only
 // ~600 merges). It only has to give the tiny tokenizer the right words and number shapes.
 
 constexpr int kFuture = 8;  // 8 waypoints at 0.5 s (docs/reference/sgdrive.md §2.6)

@@ -8,7 +8,7 @@
 #include "train/job.h"
 #include "train/rft_run.h"
 #include "train/sgdrive_agent.h"
-#include "train/world_train.h"
+#include "train/stage1_train.h"
 
 namespace sgdrive::cli {
 namespace {

@@ -6,7 +6,7 @@
 #include "common/image.h"
 #include "report/bev.h"
 #include "scene/dataset.h"
-#include "train/world_figure_run.h"
+#include "train/stage1_figure.h"
 
 namespace sgdrive::cli {
 namespace {

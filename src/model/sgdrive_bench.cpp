@@ -11,8 +11,8 @@
 #include "model/vlm/bench.h"
 #include "model/vlm/image_preprocess.h"
 #include "model/vlm/internvl.h"
-#include "model/world/structured_mask.h"
-#include "model/world/world_queries.h"
+#include "model/world_model/structured_mask.h"
+#include "model/world_model/world_queries.h"
 
 namespace sgdrive {
 namespace {
@@ -20,7 +20,7 @@ namespace {
 using world_model::QueryGroup;
 
 // The parts of an SGDrive run config (configs/sgdrive/<name>.json) that the inference path needs,
-// read as train/world_run.cpp and train/planner_run.cpp read them; data, features and training
+// read as train/stage1_run.cpp and train/planner_run.cpp read them; data, features and training
 // fields are theirs to check.
 struct InferenceConfig {
   vlm::VlmConfig vlm;

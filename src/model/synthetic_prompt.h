@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "model/world/world_model_config.h"
+#include "model/world_model/world_model_config.h"
 
 namespace sgdrive {
 

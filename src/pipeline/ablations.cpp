@@ -11,7 +11,7 @@
 #include "evaluation/evaluate.h"
 #include "evaluation/results.h"
 #include "train/sgdrive_agent.h"
-#include "train/world_train.h"
+#include "train/stage1_train.h"
 
 namespace sgdrive {
 namespace {

@@ -12,8 +12,8 @@
 #include "train/ego_mlp_agent.h"
 #include "train/rft_run.h"
 #include "train/sgdrive_agent.h"
-#include "train/world_train.h"
-#include "world/generate.h"
+#include "train/stage1_train.h"
+#include "simworld/generate.h"
 
 namespace sgdrive {
 namespace {

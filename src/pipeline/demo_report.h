@@ -8,7 +8,7 @@
 
 #include "evaluation/agent_factory.h"
 #include "pipeline/ablations.h"
-#include "train/world_train.h"
+#include "train/stage1_train.h"
 
 namespace sgdrive {
 

@@ -1,4 +1,4 @@
-// Bird's-eye-view figures of scenes (docs/reference/world.md §6, `sgdrive viz scene`): map layers,
+// Bird's-eye-view figures of scenes (docs/reference/simworld.md §6, `sgdrive viz scene`): map layers,
 // route, agents with class and heading, traffic lights, ego history and future, beside the front
 // camera.
 #pragma once

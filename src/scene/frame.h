@@ -101,7 +101,7 @@ struct SensorData {
   bool empty() const { return cameras.empty() && !lidar; }
 };
 
-// Question-answer pairs about a frame (docs/reference/world.md §6); category: perception, prediction, planning.
+// Question-answer pairs about a frame (docs/reference/simworld.md §6); category: perception, prediction, planning.
 struct QAPair {
   std::string category, question, answer;
 };

@@ -10,7 +10,7 @@
 #include "model/vlm/vlm_config.h"
 #include "model/vlm/weights.h"
 #include "text/hf_tokenizer_files.h"
-#include "train/world_run.h"
+#include "train/stage1_run.h"
 
 namespace sgdrive {
 namespace {
@@ -34,7 +34,7 @@ void export_world_run(const std::string& run_dir, const std::string& out, const 
   vlm::TensorMap world;
   for (const auto& item : run.model->named_parameters())
     if (item.key().rfind("vlm.", 0) != 0) world[item.key()] = item.value().detach().to(torch::kCPU, type);
-  vlm::write_safetensors((partial / "sgdrive_world.safetensors").string(), world, {{"format", "pt"}});
+  vlm::write_safetensors((partial / "sgdrive_simworld.safetensors").string(), world, {{"format", "pt"}});
 
   json config = vlm::hf_vlm_config_json(run.config.vlm_config);
   config["sgdrive_run_config"] = read_json_file((fs::path(run_dir) / "config.json").string());

@@ -3,7 +3,7 @@
 //   config.json             InternVLChatConfig of the run's VLM (vocabulary with SGDrive's tokens),
 //                           plus "sgdrive_run_config": the run's own config;
 //   model.safetensors       the VLM under InternVL's tensor names (shards past 5 GB);
-//   sgdrive_world.safetensors the world-query banks, encoder and heads, under the run's names;
+//   sgdrive_simworld.safetensors the world-query banks, encoder and heads, under the run's names;
 //   tokenizer.json, tokenizer_config.json, special_tokens_map.json, generation_config.json;
 //   detection_thresholds.json when the run has one.
 // Written into OUT.partial and renamed, so OUT is complete or absent.

@@ -22,7 +22,7 @@
 #include "train/query_cache.h"
 #include "train/sgdrive_inference.h"
 #include "train/stage_runs.h"
-#include "train/world_run.h"
+#include "train/stage1_run.h"
 
 namespace sgdrive {
 namespace {

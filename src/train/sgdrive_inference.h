@@ -13,7 +13,7 @@
 #include "agents/agent.h"
 #include "features/sample.h"
 #include "model/planner/sgdrive_planner.h"
-#include "train/world_run.h"
+#include "train/stage1_run.h"
 
 namespace sgdrive {
 

@@ -8,10 +8,10 @@
 #include "model/torch_threads.h"
 #include "model/vlm/bench.h"
 #include "model/vlm/image_preprocess.h"
-#include "model/world/structured_mask.h"
-#include "model/world/world_queries.h"
+#include "model/world_model/structured_mask.h"
+#include "model/world_model/world_queries.h"
 #include "train/trainer.h"
-#include "train/world_run.h"
+#include "train/stage1_run.h"
 
 namespace sgdrive {
 namespace {

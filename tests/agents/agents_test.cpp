@@ -7,7 +7,7 @@
 #include "common/error.h"
 #include "metrics/pdm_closed.h"
 #include "metrics/scorer.h"
-#include "world/generate.h"
+#include "simworld/generate.h"
 
 namespace sgdrive {
 namespace {

@@ -69,7 +69,7 @@ token=$("$sgdrive" info --data "$tmp/mini.sqlite" --list test | head -1)
 [ "$(grep -c '"heading"' "$tmp/plan.json")" = 8 ] || fail "plan: $(cat "$tmp/plan.json")"
 # The run as a hub directory: chat and bench vlm read it, and a run started from it grows nothing.
 "$sgdrive" export-model --run "$tmp/run" --out "$tmp/hub" >/dev/null || fail "export-model"
-for f in config.json model.safetensors sgdrive_world.safetensors tokenizer.json tokenizer_config.json; do
+for f in config.json model.safetensors sgdrive_simworld.safetensors tokenizer.json tokenizer_config.json; do
   [ -f "$tmp/hub/$f" ] || fail "export-model wrote no $f"
 done
 "$sgdrive" chat --model "$tmp/hub" --max-new-tokens 4 "Hello" >/dev/null 2>&1 || fail "chat on the exported run"

@@ -15,8 +15,8 @@
 #include "evaluation/results.h"
 #include "metrics/pdm_closed.h"
 #include "metrics/scorer.h"
-#include "world/generate.h"
-#include "world/preset.h"
+#include "simworld/generate.h"
+#include "simworld/preset.h"
 
 namespace sgdrive {
 namespace {

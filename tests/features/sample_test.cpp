@@ -8,7 +8,7 @@
 #include <filesystem>
 
 #include "common/error.h"
-#include "world/generate.h"
+#include "simworld/generate.h"
 
 namespace sgdrive {
 namespace {

@@ -8,9 +8,9 @@
 
 #include "common/rng.h"
 #include "scene/ego_vehicle.h"
-#include "world/generate.h"
-#include "world/simulation.h"
-#include "world/town.h"
+#include "simworld/generate.h"
+#include "simworld/simulation.h"
+#include "simworld/town.h"
 
 namespace sgdrive {
 namespace {

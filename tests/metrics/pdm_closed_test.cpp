@@ -14,9 +14,9 @@
 #include "common/rng.h"
 #include "pdm_test_road.h"
 #include "scene/ego_vehicle.h"
-#include "world/generate.h"
-#include "world/simulation.h"
-#include "world/town.h"
+#include "simworld/generate.h"
+#include "simworld/simulation.h"
+#include "simworld/town.h"
 
 namespace sgdrive {
 namespace {

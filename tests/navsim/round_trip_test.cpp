@@ -9,8 +9,8 @@
 #include "navsim/import.h"
 #include "scene/dataset.h"
 #include "scene/serialize.h"
-#include "world/generate.h"
-#include "world/preset.h"
+#include "simworld/generate.h"
+#include "simworld/preset.h"
 
 namespace sgdrive {
 namespace {

@@ -12,7 +12,7 @@
 #include "model/vlm/safetensors.h"
 #include "train/checkpoint.h"
 #include "train/ego_mlp_agent.h"
-#include "world/generate.h"
+#include "simworld/generate.h"
 
 namespace sgdrive {
 namespace {

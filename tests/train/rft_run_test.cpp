@@ -16,7 +16,7 @@
 #include "train/planner_run.h"
 #include "train/rft_run.h"
 #include "train/stage_runs.h"
-#include "world/generate.h"
+#include "simworld/generate.h"
 
 namespace sgdrive {
 namespace {

@@ -21,9 +21,9 @@
 #include "train/query_cache.h"
 #include "train/sgdrive_agent.h"
 #include "train/sgdrive_inference.h"
-#include "train/world_run.h"
-#include "train/world_train.h"
-#include "world/generate.h"
+#include "train/stage1_run.h"
+#include "train/stage1_train.h"
+#include "simworld/generate.h"
 
 namespace sgdrive {
 namespace {
@@ -183,7 +183,7 @@ TEST_F(SGDriveInference, ExportedRunReadsBackBitExactly) {
   EXPECT_THROW(export_world_run(world_run(), out, "float32"), Error);  // never over an existing folder
   const WorldRun run = load_world_run(world_run());
   const vlm::Checkpoint vlm_weights = vlm::Checkpoint::open(out);
-  const vlm::Checkpoint world_weights = vlm::Checkpoint::open(out + "/sgdrive_world.safetensors");
+  const vlm::Checkpoint world_weights = vlm::Checkpoint::open(out + "/sgdrive_simworld.safetensors");
   size_t compared = 0;
   for (const auto& item : run.model->named_parameters()) {
     const bool in_vlm = item.key().rfind("vlm.", 0) == 0;

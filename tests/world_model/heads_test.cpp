@@ -13,9 +13,9 @@
 
 #include "common/error.h"
 #include "common/presets.h"
-#include "model/world/image_object_head.h"
-#include "model/world/sgdrive.h"
-#include "model/world/world_heads.h"
+#include "model/world_model/image_object_head.h"
+#include "model/world_model/sgdrive.h"
+#include "model/world_model/world_heads.h"
 
 namespace sgdrive::world_model {
 namespace {

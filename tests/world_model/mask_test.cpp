@@ -10,7 +10,7 @@
 
 #include "common/error.h"
 #include "model/vlm/qwen2.h"
-#include "model/world/structured_mask.h"
+#include "model/world_model/structured_mask.h"
 
 namespace sgdrive::world_model {
 namespace {

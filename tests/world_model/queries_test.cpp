@@ -6,7 +6,7 @@
 #include <cmath>
 
 #include "common/error.h"
-#include "model/world/world_queries.h"
+#include "model/world_model/world_queries.h"
 
 namespace sgdrive::world_model {
 namespace {

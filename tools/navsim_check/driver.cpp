@@ -18,7 +18,7 @@
 #include "geometry/discrete_path.h"
 #include "metrics/lqr.h"
 #include "scene/route.h"
-#include "world/town.h"
+#include "simworld/town.h"
 
 namespace sgdrive {
 namespace {

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "common/config.h"
-#include "model/world/world_model_config.h"
+#include "model/world_model/world_model_config.h"
 
 namespace sgdrive::planner {
 

@@ -14,7 +14,7 @@
 #include "model/planner/diffusion.h"
 #include "model/planner/dit.h"
 #include "model/planner/planner_config.h"
-#include "model/world/world_queries.h"
+#include "model/world_model/world_queries.h"
 
 namespace sgdrive::planner {
 
