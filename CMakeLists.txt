@@ -92,6 +92,11 @@ sgdrive_library(sgdrive_train train sgdrive_model sgdrive_agents sgdrive_feature
                 ${TORCH_LIBRARIES})
 target_precompile_headers(sgdrive_train REUSE_FROM sgdrive_model)
 
+# `sgdrive bench vlm | plan | train`: the time and memory of the model's pieces, a torch target
+# like train/ (the CLI calls it through plain-C++ headers).
+sgdrive_library(sgdrive_benchmarks benchmarks sgdrive_train sgdrive_model ${TORCH_LIBRARIES})
+target_precompile_headers(sgdrive_benchmarks REUSE_FROM sgdrive_model)
+
 # The benchmark loop of `sgdrive evaluate` and the demo: torch-free code, linking the learned agents
 # of train/.
 sgdrive_library(sgdrive_evaluation evaluation sgdrive_agents sgdrive_metrics sgdrive_navsim sgdrive_train)
@@ -101,7 +106,7 @@ sgdrive_library(sgdrive_pipeline pipeline sgdrive_evaluation sgdrive_report sgdr
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/cli/*.cpp)
 add_executable(sgdrive ${cli_srcs})
 target_link_libraries(sgdrive PRIVATE sgdrive_simworld sgdrive_agents sgdrive_navsim sgdrive_report sgdrive_model sgdrive_train
-                      sgdrive_evaluation sgdrive_pipeline CLI11::CLI11)
+                      sgdrive_evaluation sgdrive_pipeline sgdrive_benchmarks CLI11::CLI11)
 sgdrive_fast_allocator(sgdrive)
 
 option(SGDRIVE_TESTS "Build the tests" ON)
@@ -133,7 +138,7 @@ if(SGDRIVE_TESTS)
   sgdrive_tests(features sgdrive_features sgdrive_simworld)
   sgdrive_tests(text sgdrive_text)
   foreach(dir vlm vlm_io world_model planner)  # the network; its checkpoint files and image preprocessing; the world model; the planner
-    sgdrive_tests(${dir} sgdrive_model)
+    sgdrive_tests(${dir} sgdrive_model $<$<STREQUAL:${dir},vlm_io>:sgdrive_benchmarks>)
     if(TARGET test_${dir})
       sgdrive_torch_target(test_${dir})
     endif()

@@ -4,9 +4,9 @@
 #include <memory>
 
 #include "cli/commands.h"
-#include "model/sgdrive_bench.h"
-#include "model/vlm/bench.h"
-#include "train/train_bench.h"
+#include "benchmarks/plan_bench.h"
+#include "benchmarks/vlm_bench.h"
+#include "benchmarks/train_bench.h"
 
 namespace sgdrive::cli {
 

@@ -8,7 +8,7 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
-#include "model/vlm/bench.h"
+#include "benchmarks/vlm_bench.h"
 #include "model/vlm/internvl.h"
 #include "model/vlm/weights.h"
 #include "temp_dir.h"

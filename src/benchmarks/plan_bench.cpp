@@ -1,4 +1,4 @@
-#include "model/sgdrive_bench.h"
+#include "benchmarks/plan_bench.h"
 
 #include <cstdlib>
 
@@ -6,9 +6,9 @@
 #include "common/error.h"
 #include "common/presets.h"
 #include "model/planner/sgdrive_planner.h"
-#include "model/synthetic_prompt.h"
+#include "benchmarks/synthetic_prompt.h"
 #include "model/torch_threads.h"
-#include "model/vlm/bench.h"
+#include "benchmarks/vlm_bench.h"
 #include "model/vlm/image_preprocess.h"
 #include "model/vlm/internvl.h"
 #include "model/world_model/structured_mask.h"

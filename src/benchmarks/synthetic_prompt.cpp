@@ -1,4 +1,4 @@
-#include "model/synthetic_prompt.h"
+#include "benchmarks/synthetic_prompt.h"
 
 #include "common/error.h"
 #include "common/rng.h"

@@ -1,12 +1,12 @@
-#include "train/train_bench.h"
+#include "benchmarks/train_bench.h"
 
 #include <algorithm>
 
 #include "common/atomic_file.h"
 #include "common/error.h"
-#include "model/synthetic_prompt.h"
+#include "benchmarks/synthetic_prompt.h"
 #include "model/torch_threads.h"
-#include "model/vlm/bench.h"
+#include "benchmarks/vlm_bench.h"
 #include "model/vlm/image_preprocess.h"
 #include "model/world_model/structured_mask.h"
 #include "model/world_model/world_queries.h"

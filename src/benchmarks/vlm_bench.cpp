@@ -1,4 +1,4 @@
-#include "model/vlm/bench.h"
+#include "benchmarks/vlm_bench.h"
 
 #include <sys/resource.h>
 
