@@ -196,8 +196,8 @@ void write_report(const std::string& out, const std::string& data_path, const st
                "Stage 3: the mean PDMS of the training rollouts (noisy: each step draws new scenes and noise).");
   if (!read_jsonl_series(rft_log, {"eval.pdms"})[0].x.empty())
     md += figure(plot_run(out, rft_log, "stage3-held-out", {"eval.pdms"}, false, "held-out PDMS", 0),
-                 "Stage 3: the policy's PDMS on the held-out test scenes once an epoch, one plan per scene with "
-                 "fixed noise: what RL buys.");
+                 "Stage 3: the policy's PDMS on the held-out test scenes after each epoch, one plan per scene "
+                 "with fixed noise; where it started, the stage-2 planner, is the `sgdrive_il` row above.");
   md += "\n## Scenes\n\nThe log's future (green) and each learned agent's plan.\n\n";
   const Dataset data(data_path);
   for (const std::string& file : scene_figures(out, data, agents, figures)) md += "![scene](" + file + ")\n";
