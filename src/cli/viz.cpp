@@ -2,6 +2,7 @@
 #include <fmt/format.h>
 
 #include "cli/commands.h"
+#include "common/atomic_file.h"
 #include "common/error.h"
 #include "common/image.h"
 #include "report/bev.h"
@@ -23,6 +24,7 @@ struct VizSceneRequest {
 
 void viz_scene(const VizSceneRequest& request) {
   require_png(request.out);
+  require_distinct_outputs({{"--out", request.out}}, {{"--data", request.data}});
   Dataset data(request.data);
   SensorRequest sensors{{"cam_f0"}, false, {Scene::kCurrentFrame}};
   Scene scene = data.scene(request.token, sensors);
@@ -36,6 +38,7 @@ struct VizPredictionRequest {
 
 void viz_prediction(const VizPredictionRequest& request) {
   require_png(request.out);
+  require_distinct_outputs({{"--out", request.out}}, {{"--data", request.data}});
   write_png(request.out, render_world_prediction(request.checkpoint, request.data, request.token));
   fmt::print("wrote {}\n", request.out);
 }

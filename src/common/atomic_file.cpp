@@ -59,4 +59,13 @@ std::string read_file(const std::string& path) {
   return s.str();
 }
 
+void require_distinct_outputs(const std::vector<NamedPath>& outputs, const std::vector<NamedPath>& inputs) {
+  for (const NamedPath& out : outputs)
+    for (const NamedPath& in : inputs) {
+      std::error_code error;  // a path that does not exist is no file to overwrite
+      require(in.path.empty() || !std::filesystem::equivalent(out.path, in.path, error),
+              "{} '{}' would overwrite {} '{}'", out.option, out.path, in.option, in.path);
+    }
+}
+
 }  // namespace sgdrive

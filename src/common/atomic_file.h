@@ -4,6 +4,7 @@
 
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace sgdrive {
 
@@ -28,5 +29,14 @@ class AtomicPath {
 };
 
 std::string read_file(const std::string& path);
+
+// A command's file and the option that names it, for errors ("--out 'x.csv'").
+struct NamedPath {
+  std::string option, path;
+};
+// An Error unless no output is the same file as an existing input (compared as files: the same
+// inode, whatever the spelling, through links too), naming both options: a command never writes
+// over what it reads.
+void require_distinct_outputs(const std::vector<NamedPath>& outputs, const std::vector<NamedPath>& inputs);
 
 }  // namespace sgdrive

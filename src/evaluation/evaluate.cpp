@@ -65,17 +65,16 @@ void write_results(const EvaluateRequest& request, Metric metric, const std::vec
   fmt::print("wrote {} and {}\n", out, summary_path(out));
 }
 
-// The results would overwrite the user's trajectories.
-void require_trajectories_kept(const EvaluateRequest& request) {
-  if (request.trajectories.empty()) return;
+// Every file the evaluation writes is none of the files it reads.
+void require_inputs_kept(const EvaluateRequest& request) {
+  std::vector<NamedPath> outputs;
   for (const std::string& metric : request.metrics) {
     const std::string out = results_path(request, metric);
-    for (const std::string& written : {out, summary_path(out)}) {
-      std::error_code error;
-      require(!std::filesystem::equivalent(written, request.trajectories, error),
-              "--out '{}' would overwrite --trajectories '{}'", written, request.trajectories);
-    }
+    outputs.push_back({"--out", out});
+    outputs.push_back({"--out's summary", summary_path(out)});
   }
+  if (!request.submission.empty()) outputs.push_back({"--submission", request.submission});
+  require_distinct_outputs(outputs, {{"--data", request.data}, {"--trajectories", request.trajectories}});
 }
 
 }  // namespace
@@ -87,7 +86,7 @@ std::string results_path(const EvaluateRequest& request, const std::string& metr
 void run_evaluate(const EvaluateRequest& request) {
   const std::vector<Metric> metrics = parse_metrics(request.metrics);
   require(std::filesystem::path(request.out).extension() == ".csv", "--out '{}': must end in .csv", request.out);
-  require_trajectories_kept(request);
+  require_inputs_kept(request);
   const std::unique_ptr<Agent> agent =
       make_evaluated_agent(request.agent, request.checkpoint, request.agent_options, request.trajectories);
   const Dataset data(request.data);

@@ -108,3 +108,20 @@ if "$sgdrive" evaluate --data "$tmp/mini.sqlite" --split $split --agent trajecto
 fi
 grep -q "would overwrite --trajectories" "$tmp/err"
 cmp "$traj" "$tmp/mine.csv"
+# Nor the data set, under the CSV's name or the summary's, nor does viz draw over it.
+cp "$tmp/mini.sqlite" "$tmp/data.csv"
+cp "$tmp/mini.sqlite" "$tmp/data.json"
+for data in "$tmp/data.csv" "$tmp/data.json"; do
+  if "$sgdrive" evaluate --data "$data" --split $split --agent constant_velocity --out "$tmp/data.csv" 2>"$tmp/err"; then
+    echo "--out over --data $data accepted"; exit 1
+  fi
+  grep -q "would overwrite --data" "$tmp/err"
+  cmp "$tmp/mini.sqlite" "$data"
+done
+cp "$tmp/mini.sqlite" "$tmp/data.png"
+token=$("$sgdrive" info --data "$tmp/mini.sqlite" --list $split | head -n 1)
+if "$sgdrive" viz scene --data "$tmp/data.png" --token "$token" --out "$tmp/data.png" 2>"$tmp/err"; then
+  echo "viz --out over --data accepted"; exit 1
+fi
+grep -q "would overwrite --data" "$tmp/err"
+cmp "$tmp/mini.sqlite" "$tmp/data.png"
