@@ -34,17 +34,12 @@ void check_cache_fits(const QueryCache& cache, const planner::PlannerConfig& c) 
 
 // Mean L1 over the cache's scenes, poses and (x, y, ψ) after denormalising (§2.6).
 double sampled_l1(SGDrivePlanner& model, const QueryCache& cache, int batch_size, uint64_t seed) {
-  at::Generator generator = at::detail::createCPUGenerator(seed);
   double sum = 0;
   int64_t values = 0;
-  for (int64_t begin = 0; begin < cache.size(); begin += batch_size) {
-    std::vector<int64_t> samples(std::min<int64_t>(batch_size, cache.size() - begin));
-    for (size_t i = 0; i < samples.size(); ++i) samples[i] = begin + int64_t(i);
-    const CachedBatch batch = cache.batch(samples);
-    const torch::Tensor predicted = model->sample(batch.inputs, generator).contiguous();
-    for (size_t i = 0; i < samples.size(); ++i) {
+  sample_cache(model, cache, batch_size, seed, [&](int64_t, const CachedBatch& batch, const torch::Tensor& predicted) {
+    for (int64_t i = 0; i < predicted.size(0); ++i) {
       auto flat = [&](const torch::Tensor& t) {
-        const torch::Tensor row = t[int64_t(i)].contiguous();
+        const torch::Tensor row = t[i].contiguous();
         return std::vector<float>(row.data_ptr<float>(), row.data_ptr<float>() + row.numel());
       };
       const Trajectory p = denormalize_trajectory(flat(predicted)), g = denormalize_trajectory(flat(batch.future));
@@ -54,7 +49,7 @@ double sampled_l1(SGDrivePlanner& model, const QueryCache& cache, int batch_size
         values += 3;
       }
     }
-  }
+  });
   return sum / double(values);
 }
 

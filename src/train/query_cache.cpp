@@ -1,5 +1,7 @@
 #include "train/query_cache.h"
 
+#include <numeric>
+
 #include <filesystem>
 
 #include "common/atomic_file.h"
@@ -244,6 +246,18 @@ CachedBatch QueryCache::batch(const std::vector<int64_t>& samples) const {
   batch.inputs.history = torch::cat(rows[kHistory]);
   batch.future = torch::cat(rows[kFuture]);
   return batch;
+}
+
+void sample_cache(planner::SGDrivePlanner& model, const QueryCache& cache, int64_t batch_size, uint64_t seed,
+                  const std::function<void(int64_t first, const CachedBatch& batch, const torch::Tensor& plans)>& use) {
+  torch::NoGradGuard no_grad;
+  at::Generator generator = at::detail::createCPUGenerator(seed);
+  for (int64_t first = 0; first < cache.size(); first += batch_size) {
+    std::vector<int64_t> samples(size_t(std::min(batch_size, cache.size() - first)));
+    std::iota(samples.begin(), samples.end(), first);
+    const CachedBatch batch = cache.batch(samples);
+    use(first, batch, model->sample(batch.inputs, generator).contiguous());
+  }
 }
 
 }  // namespace sgdrive

@@ -16,6 +16,7 @@
 #include <torch/torch.h>
 
 #include <array>
+#include <functional>
 #include <memory>
 #include <set>
 #include <string>
@@ -94,5 +95,12 @@ class QueryCache {
   std::vector<std::unique_ptr<vlm::SafetensorsFile>> shards_;
   std::vector<std::pair<int, int64_t>> location_;  // sample → (shard, row)
 };
+
+// Every scene of `cache` planned by `model`, in the cache's order and in batches of at most
+// `batch_size`, all from one generator seeded with `seed` (its own: torch's default one stays as it
+// was): `use(first, batch, plans)` with the batch's first index and the plans [B, poses, 3]
+// (normalised). The held-out figures of stages 2 and 3.
+void sample_cache(planner::SGDrivePlanner& model, const QueryCache& cache, int64_t batch_size, uint64_t seed,
+                  const std::function<void(int64_t first, const CachedBatch& batch, const torch::Tensor& plans)>& use);
 
 }  // namespace sgdrive

@@ -157,18 +157,12 @@ Rewards score_rollouts(const torch::Tensor& trajectories, const std::vector<cons
 // its own (the run's stays as it was), scored with the evaluation weights.
 double held_out_pdms(SGDrivePlanner& policy, const QueryCache& cache, const std::vector<MetricCache>& metric_caches,
                      uint64_t seed, int threads) {
-  torch::NoGradGuard no_grad;
-  at::Generator generator = at::detail::createCPUGenerator(seed);
-  constexpr int64_t kBatch = 64;
   double sum = 0;
-  for (int64_t begin = 0; begin < cache.size(); begin += kBatch) {
-    std::vector<int64_t> samples(size_t(std::min(kBatch, cache.size() - begin)));
-    for (size_t i = 0; i < samples.size(); ++i) samples[i] = begin + int64_t(i);
-    const torch::Tensor plans = policy->sample(cache.batch(samples).inputs, generator);
+  sample_cache(policy, cache, 64, seed, [&](int64_t first, const CachedBatch&, const torch::Tensor& plans) {
     std::vector<const MetricCache*> caches;
-    for (int64_t s : samples) caches.push_back(&metric_caches[size_t(s)]);
+    for (int64_t i = 0; i < plans.size(0); ++i) caches.push_back(&metric_caches[size_t(first + i)]);
     sum += score_rollouts(plans, caches, 1, PdmWeights{}, threads).pdms.sum().item<double>();
-  }
+  });
   return sum / double(cache.size());
 }
 

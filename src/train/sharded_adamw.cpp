@@ -99,7 +99,6 @@ ProcessGroup::Traffic ShardedAdamW::share_updates(ProcessGroup& group) {
   require(share_.ranks == group.size() && share_.rank == group.rank(),
           "optimizer: share {} of {} used in rank {} of a {}-rank job", share_.rank, share_.ranks, group.rank(),
           group.size());
-  torch::NoGradGuard no_grad;
   for (int owner = 0; owner < share_.ranks; ++owner) {
     std::vector<torch::Tensor> views;
     for (const Piece& piece : pieces_)
