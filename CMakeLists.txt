@@ -154,7 +154,8 @@ if(SGDRIVE_TESTS)
   # regression inputs and fuzzes each for a few seconds (fuzz/run.sh; long runs: bench/fuzz.sh).
   find_program(SGDRIVE_CLANGXX NAMES clang++-14 clang++)
   if(SGDRIVE_CLANGXX)
-    file(GLOB_RECURSE fuzz_headers CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/common/*.h ${CMAKE_SOURCE_DIR}/src/navsim/*.h)
+    file(GLOB_RECURSE fuzz_headers CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/common/*.h ${CMAKE_SOURCE_DIR}/src/navsim/*.h
+         ${CMAKE_SOURCE_DIR}/src/scene/*.h ${CMAKE_SOURCE_DIR}/src/geometry/*.h ${CMAKE_SOURCE_DIR}/src/train/train_config.h)
     function(sgdrive_fuzzer name)  # then the sources under src/ it needs
       set(out ${CMAKE_BINARY_DIR}/fuzz_${name})
       set(srcs ${CMAKE_SOURCE_DIR}/fuzz/${name}_fuzz.cpp)
@@ -172,6 +173,8 @@ if(SGDRIVE_TESTS)
     sgdrive_fuzzer(geopackage navsim/geopackage_geometry.cpp)
     sgdrive_fuzzer(pcd navsim/pcd.cpp common/atomic_file.cpp)
     sgdrive_fuzzer(scene_filter navsim/scene_filter.cpp common/atomic_file.cpp)
+    sgdrive_fuzzer(config common/config.cpp common/atomic_file.cpp train/train_config.cpp)
+    sgdrive_fuzzer(blobs scene/serialize.cpp geometry/polyline.cpp geometry/polygon.cpp geometry/geos_distance.cpp)
   endif()
   # The command line, end to end (bad input gives one clear error, generate → info → viz).
   file(GLOB cli_tests CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/cli/*.sh)

@@ -8,7 +8,7 @@ src=$(cd "$(dirname "$0")/.." && pwd)
 work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
 /usr/bin/python3 "$src/fuzz/seeds.py" "$work/seeds"
 printf '%-14s %12s %10s %8s %8s\n' target executions exec/s corpus crashes
-for name in pickle geopackage pcd scene_filter; do
+for name in pickle geopackage pcd scene_filter config blobs; do
   mkdir -p "$work/$name"
   cp "$work/seeds/$name"/* "$work/$name/"
   (cd "$work" && "$src/$build/fuzz_$name" -max_total_time="$seconds" -seed=1 -max_len=8192 -print_final_stats=1 \

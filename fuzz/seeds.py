@@ -1,6 +1,6 @@
 # Seed inputs for the fuzz targets, written with Python's pickle, struct and numpy only:
-#   seeds.py OUT  ->  OUT/pickle/*, OUT/geopackage/*, OUT/pcd/*, OUT/scene_filter/*
-import os, pickle, struct, sys
+#   seeds.py OUT  ->  OUT/pickle/*, OUT/geopackage/*, OUT/pcd/*, OUT/scene_filter/*, OUT/blobs/*, OUT/config/*
+import os, pickle, struct, sys, zlib
 import numpy as np
 
 out = sys.argv[1]
@@ -53,3 +53,17 @@ log_names:
   - "2021.09.09.17.18.51_veh-48_01462_01552"
 tokens: ['5798a6e25f2553e4', 'it''s']
 """)
+
+# Blob envelopes (scene/serialize.h): tag, version u16, payload, CRC-32; the first byte picks the
+# decoder (blobs_fuzz.cpp), whose target recomputes the CRC.
+def envelope(selector, tag, version, payload):
+    body = tag + struct.pack('<H', version) + payload
+    return bytes([selector]) + body + struct.pack('<I', zlib.crc32(body))
+put('blobs', 'frame', envelope(0, b'SGFR', 1, bytes(64)))
+put('blobs', 'map', envelope(1, b'SGMP', 1, bytes(64)))
+put('blobs', 'calibration', envelope(2, b'SGCC', 2, struct.pack('<ii', 96, 54) + bytes(8 * 20) + struct.pack('<I', 0)))
+put('blobs', 'lidar_calibration', envelope(3, b'SGLC', 1, bytes(8 * 12)))
+put('blobs', 'lidar_points', envelope(4, b'SGLP', 1, struct.pack('<I', 2) + bytes(24)))
+
+put('config', 'train', b'{"steps": 20, "batch_size": 8, "lr": 1e-3, "frozen": ["vision."], "schedule": "cosine"}')
+put('config', 'nested', b'{"a": {"b": [1, 2.5, "x", null, true]}, "c": -1, "d": 18446744073709551615, "e": 1e300}')

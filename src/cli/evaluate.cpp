@@ -59,6 +59,9 @@ void add_evaluate(CLI::App& app) {
                   "Per-scene CSV (the summary goes to the .json beside it); with two metrics, OUT-pdms.csv and "
                   "OUT-epdms.csv")
       ->required();
+  cmd->add_flag("--allow-invalid", request->allow_invalid,
+               "Write the results even when some scenes could not be scored (they are marked valid = False); "
+               "without it that is an error and nothing is written");
   cmd->add_option("--threads", request->threads, "Worker threads (0 = all cores)")
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();

@@ -2,6 +2,7 @@
 #include <fmt/format.h>
 
 #include "cli/commands.h"
+#include "common/atomic_file.h"
 #include "common/config.h"
 #include "simworld/generate.h"
 
@@ -16,6 +17,7 @@ struct GenerateRequest {
 };
 
 void run_generate(const GenerateRequest& request) {
+  require_distinct_outputs({{"--out", request.out}}, {{"--preset", request.preset}});
   WorldPreset preset = load_world_preset(request.preset);
   if (request.seed >= 0) preset.seed = uint64_t(request.seed);
   fmt::print("{}\n", generation_line(generate_dataset(preset, request.out, request.threads), request.out));

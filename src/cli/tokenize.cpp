@@ -11,6 +11,7 @@
 
 #include "cli/commands.h"
 #include "common/atomic_file.h"
+#include "common/config.h"
 #include "common/error.h"
 #include "features/prompt.h"
 #include "text/bpe_trainer.h"
@@ -91,12 +92,8 @@ void run_tokenize(const TokenizeRequest& r) {
     fmt::print("[{}]\n", fmt::join(tokenizer.encode(r.text), ", "));
     return;
   }
-  std::vector<int32_t> ids;
-  try {
-    ids = nlohmann::json::parse(r.text).get<std::vector<int32_t>>();
-  } catch (const nlohmann::json::exception&) {
-    fail("--decode: TEXT must be a JSON array of token ids, got '{}'", r.text);
-  }
+  const auto ids =
+      json_to<std::vector<int32_t>>(parse_json(r.text, "--decode TEXT (a JSON array of token ids)"), "--decode", "TEXT");
   fmt::print("{}\n", tokenizer.decode(ids, r.skip_special));
 }
 
@@ -106,6 +103,7 @@ struct TrainRequest {
 };
 
 void run_train(const TrainRequest& r) {
+  require_distinct_outputs({{"--out", r.out}}, {{"--corpus", r.corpus}});
   BpeTrainerOptions options;
   options.vocab_size = r.vocab_size;
   options.added_tokens = internvl3_added_tokens();
@@ -147,6 +145,9 @@ void add_tokenize(CLI::App& app) {
   corpus_cmd->add_option("--logs", *logs, "Simulated logs")->check(CLI::Range(1, 1000))->capture_default_str();
   corpus_cmd->add_option("--text", *texts, "Text files appended to the corpus (repeatable)");
   corpus_cmd->callback([corpus_out, world, logs, texts] {
+    std::vector<NamedPath> inputs;
+    for (const std::string& path : *texts) inputs.push_back({"--text", path});
+    require_distinct_outputs({{"--out", *corpus_out}}, inputs);
     std::string corpus = tokenizer_corpus(*world, *logs);
     for (const std::string& path : *texts) corpus += read_file(path) + "\n";
     write_file_atomic(*corpus_out, corpus);

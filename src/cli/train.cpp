@@ -84,8 +84,9 @@ void add_train_world(CLI::App& train) {
       ->required();
   cmd->add_option("--config", options->config,
                   "Run config: a preset (tiny, tiny-bench, sgdrive-2b) or a JSON file {vlm, world_model, tokenizer, tiling, "
-                  "features, qa, vision_pretraining, run_stage1a, stage1a, stage1b}")
-      ->capture_default_str();
+                  "features, qa, vision_pretraining, run_stage1a, stage1a, stage1b}; default: tiny, or on --resume the "
+                  "run's own (given on --resume, it may differ from the run's in log_interval, checkpoint_interval and "
+                  "checkpoint_minutes only)");
   cmd->add_option("--model", options->model,
                   "A Hugging Face InternVL3 model directory (config.json, tokenizer.json, model.safetensors or shards): "
                   "stage 1 starts from its weights, with SGDrive's 6 query tokens appended to the vocabulary; what was "

@@ -51,7 +51,25 @@ void write_file_atomic(const std::string& path, std::string_view content) {
   out.commit();
 }
 
+void append_line(const std::string& path, std::string_view line) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) fail("{}: cannot open for appending ({})", path, std::strerror(errno));
+  const off_t before = ::lseek(fd, 0, SEEK_END);
+  const ssize_t written = ::write(fd, line.data(), line.size());
+  if (written != ssize_t(line.size())) {
+    const std::string why = written < 0 ? std::strerror(errno) : "no space left";
+    const bool restored = written <= 0 || ::ftruncate(fd, before) == 0;  // take back a partial line
+    ::close(fd);
+    fail("{}: cannot write{} ({})", path, restored ? "" : "; its last line is cut", why);
+  }
+  ::close(fd);
+}
+
 std::string read_file(const std::string& path) {
+  std::error_code error;  // a FIFO or a device would block or never end: only plain files are read
+  const auto status = std::filesystem::status(path, error);
+  if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status))
+    fail("{}: not a regular file", path);
   std::ifstream f(path, std::ios::binary);
   if (!f) fail("{}: cannot open file", path);
   std::stringstream s;

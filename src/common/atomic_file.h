@@ -28,6 +28,10 @@ class AtomicPath {
   bool committed_ = false;
 };
 
+// Appends `line` (with its newline) in one write: a full disk or a failed write leaves the file
+// as it was, never a half line (an Error naming the file).
+void append_line(const std::string& path, std::string_view line);
+
 std::string read_file(const std::string& path);
 
 // A command's file and the option that names it, for errors ("--out 'x.csv'").

@@ -1,6 +1,7 @@
 #include "evaluation/evaluate.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
@@ -65,6 +66,20 @@ void write_results(const EvaluateRequest& request, Metric metric, const std::vec
   fmt::print("wrote {} and {}\n", out, summary_path(out));
 }
 
+void require_all_scored(const EvaluateRequest& request, Metric metric, const std::vector<SceneRow>& rows) {
+  std::vector<const SceneRow*> invalid;
+  for (const SceneRow& r : rows)
+    if (!r.valid) invalid.push_back(&r);
+  if (invalid.empty()) return;
+  std::vector<std::string> first;
+  for (size_t i = 0; i < std::min<size_t>(invalid.size(), 3); ++i)
+    first.push_back(fmt::format("scene {}: {}", invalid[i]->token, invalid[i]->error));
+  fail("{}: {} of {} scenes of split '{}' could not be scored with {} ({}{}); --allow-invalid writes the results "
+       "with them marked invalid",
+       request.data, invalid.size(), rows.size(), request.split, metric_name(metric), fmt::join(first, "; "),
+       invalid.size() > first.size() ? "; ..." : "");
+}
+
 // Every file the evaluation writes is none of the files it reads.
 void require_inputs_kept(const EvaluateRequest& request) {
   std::vector<NamedPath> outputs;
@@ -85,7 +100,10 @@ std::string results_path(const EvaluateRequest& request, const std::string& metr
 
 void run_evaluate(const EvaluateRequest& request) {
   const std::vector<Metric> metrics = parse_metrics(request.metrics);
-  require(std::filesystem::path(request.out).extension() == ".csv", "--out '{}': must end in .csv", request.out);
+  const std::filesystem::path out(request.out);
+  require(out.extension() == ".csv", "--out '{}': must end in .csv", request.out);
+  require(std::filesystem::is_directory(out.parent_path().empty() ? "." : out.parent_path()),
+          "--out '{}': folder '{}' does not exist", request.out, out.parent_path().string());
   require_inputs_kept(request);
   const std::unique_ptr<Agent> agent =
       make_evaluated_agent(request.agent, request.checkpoint, request.agent_options, request.trajectories);
@@ -96,6 +114,8 @@ void run_evaluate(const EvaluateRequest& request) {
 
   const std::optional<BenchmarkResult> result = run_benchmark(data, tokens, *agent, metrics, request.threads);
   if (!result) return;  // a rank other than 0 of a distributed job: rank 0 writes
+  if (!request.allow_invalid)
+    for (size_t m = 0; m < metrics.size(); ++m) require_all_scored(request, metrics[m], result->rows[m]);
   for (size_t m = 0; m < metrics.size(); ++m)
     write_results(request, metrics[m], result->rows[m], result->seconds, result->agent_counters);
   if (request.submission.empty()) return;

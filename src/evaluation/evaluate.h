@@ -24,11 +24,15 @@ struct EvaluateRequest {
   std::string submission;    // also write NAVSIM's submission pickle here (navsim/submission.h)
   std::string submission_layout;  // "v1.1" or "v2"; empty: v1.1 when scoring PDMS alone, else v2
   SubmissionTeam team;
+  bool allow_invalid = false;  // write the results even when some scenes could not be scored
 };
 
 // Where one metric's results go: `out` itself with one metric, OUT-<metric>.csv with several.
 std::string results_path(const EvaluateRequest& request, const std::string& metric);
 
+// Scenes that could not be scored (damaged data, an agent's failure) are an Error naming their
+// count and the first reasons, and nothing is written, unless request.allow_invalid: a mean over
+// the scenes that happened to work is no score of the split.
 void run_evaluate(const EvaluateRequest& request);
 
 }  // namespace sgdrive

@@ -10,6 +10,7 @@
 #include <optional>
 #include <set>
 
+#include "common/config.h"
 #include "common/error.h"
 #include "common/log.h"
 #include "geometry/geos.h"
@@ -26,14 +27,8 @@ std::string nuplan_map_file(const std::string& maps_root, const std::string& loc
                             const std::string& map_version) {
   namespace fs = std::filesystem;
   const fs::path index = fs::path(maps_root) / (map_version + ".json");
-  std::ifstream in(index);
-  require(in.good(), "{}: no such file (the nuPlan maps root needs {}.json)", index.string(), map_version);
-  nlohmann::json versions;
-  try {
-    versions = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& e) {
-    fail("{}: not valid JSON ({})", index.string(), e.what());
-  }
+  require(fs::exists(index), "{}: no such file (the nuPlan maps root needs {}.json)", index.string(), map_version);
+  const nlohmann::json versions = read_json_file(index.string());
   const auto entry = versions.find(location);
   require(entry != versions.end() && entry->is_object() && entry->contains("version") &&
               (*entry)["version"].is_string(),

@@ -42,6 +42,7 @@ void step(int index, const std::string& what) {
 void run_demo(const DemoRequest& request) {
   DemoPlan plan = demo_plan(request.preset);
   if (!request.config.empty()) plan.sgdrive = request.config;
+  check_world_run_config(plan.sgdrive);  // before anything is written: a typo costs seconds, not stages
   const std::string& out = request.out;
   for (const char* dir : {"figures", "eval", "runs"}) fs::create_directories(out + "/" + dir);
   const std::string data = request.data.empty() ? out + "/data.sqlite" : request.data, runs = out + "/runs";
@@ -102,9 +103,11 @@ void run_demo(const DemoRequest& request) {
                                          {"sgdrive_il", "sgdrive", planner.out},
                                          {"sgdrive", "sgdrive", rft.out},
                                          {"sgdrive_text", "sgdrive_text", world.out, {"per-scene", "constrained"}}};
-  for (const DemoAgent& a : agents)  // one plan per scene, scored with both metrics
+  // One plan per scene, scored with both metrics. A text answer that holds no trajectory is a
+  // result of the text planner (its valid count), not damage.
+  for (const DemoAgent& a : agents)
     run_evaluate({data, "test", a.agent, a.checkpoint, a.options, {"pdms", "epdms"}, eval_path(out, a.label),
-                  request.threads, {}, {}, {}});
+                  request.threads, {}, {}, {}, {}, a.agent == "sgdrive_text"});
 
   std::vector<AblationResult> ablations;
   if (plan.ablations || request.ablations) {

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "common/atomic_file.h"
+#include "common/config.h"
 #include "common/error.h"
 #include "report/draw.h"
 
@@ -238,7 +239,7 @@ std::vector<PlotSeries> read_jsonl_series(const std::string& path, const std::ve
   for (std::string line; std::getline(lines, line);) {
     ++number;
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    const nlohmann::json row = nlohmann::json::parse(line, nullptr, false);
+    const nlohmann::json row = parse_json(line, fmt::format("{}:{}", path, number));
     require(row.is_object(), "{}:{}: not a JSON object", path, number);
     require(row.contains("step") && row["step"].is_number(), "{}:{}: no numeric 'step'", path, number);
     for (PlotSeries& s : series) {

@@ -9,6 +9,7 @@
 #include <unordered_map>
 
 #include "common/atomic_file.h"
+#include "common/config.h"
 #include "common/error.h"
 #include "scene/serialize.h"
 #include "scene/sqlite.h"
@@ -18,7 +19,7 @@ namespace sgdrive {
 namespace {
 
 constexpr const char* kFormat = "sgdrive-dataset";
-constexpr int64_t kVersion = 1;
+constexpr int64_t kVersion = 2;  // 2: camera JPEGs are checksummed (scene/serialize.h)
 constexpr const char* kLidarName = "lidar";
 constexpr const char* kCameraKind = "camera";
 constexpr const char* kLidarKind = "lidar";
@@ -130,16 +131,17 @@ void encode_sensors(const Frame& frame, int index, const std::string& what, int 
     require(names.insert(cam.name).second, "{}: camera appears twice", cam_what);
     if (!cam.jpeg.empty()) {
       const ImageInfo info = image_info(cam.jpeg, cam_what);
-      out.sensors.push_back({index, cam.name, kCameraKind, encode_calibration(cam.calibration, cam_what), cam.jpeg,
-                             info.width, info.height, 0});
+      out.sensors.push_back({index, cam.name, kCameraKind, encode_calibration(cam.calibration, cam.jpeg, cam_what),
+                             cam.jpeg, info.width, info.height, 0});
       continue;
     }
     const Image& im = cam.image;
     require(!im.empty() && (im.channels == 1 || im.channels == 3) &&
                 im.pixels.size() == size_t(im.width) * im.height * im.channels,
             "{}: invalid image ({}x{}x{}, {} bytes)", cam_what, im.width, im.height, im.channels, im.pixels.size());
-    out.sensors.push_back({index, cam.name, kCameraKind, encode_calibration(cam.calibration, cam_what),
-                           encode_jpeg(im, jpeg_quality), im.width, im.height, 0});
+    std::string jpeg = encode_jpeg(im, jpeg_quality);
+    std::string calibration = encode_calibration(cam.calibration, jpeg, cam_what);
+    out.sensors.push_back({index, cam.name, kCameraKind, std::move(calibration), std::move(jpeg), im.width, im.height, 0});
   }
   if (const auto& lidar = frame.sensors.lidar) {
     std::string lidar_what = what + " lidar";
@@ -435,7 +437,7 @@ struct Dataset::Impl {
     if (kind == kCameraKind) {
       CameraImage cam;
       cam.name = name;
-      cam.calibration = decode_calibration(calibration, what);
+      cam.calibration = decode_calibration(calibration, data, what);
       if (keep_jpeg) cam.jpeg = std::string(data);
       else cam.image = decode_image(std::string(data), what);
       frame.sensors.cameras.push_back(std::move(cam));
@@ -595,9 +597,7 @@ nlohmann::json Dataset::info() const {
   Impl::Lease c(*impl_);
   Query q(*c, "SELECT value FROM meta WHERE key = 'info'");
   require(q.step(), "{}: damaged data (no info in meta)", impl_->path);
-  nlohmann::json info = nlohmann::json::parse(q.text(0), nullptr, false);
-  require(!info.is_discarded(), "{}: damaged data (info is not JSON)", impl_->path);
-  return info;
+  return parse_json(q.text(0), impl_->path + ": damaged data: meta 'info'");
 }
 
 std::map<std::string, std::map<std::string, int64_t>> Dataset::agent_counts() const {

@@ -17,6 +17,8 @@ constexpr size_t kTagBytes = 4, kVersionBytes = 2, kCrcBytes = 4;
 
 // Blob versions: bump one when its layout changes, and keep reading the old one.
 constexpr uint16_t kMapVersion = 1, kFrameVersion = 1, kCalibrationVersion = 1;
+// 2: the camera calibration carries the CRC-32 of the camera's JPEG.
+constexpr uint16_t kCameraCalibrationVersion = 2;
 
 }  // namespace
 
@@ -322,17 +324,20 @@ void calibration_fields(S& s, C& c) {
 
 }  // namespace
 
-std::string encode_calibration(const CameraCalibration& c, const std::string& what) {
-  ByteWriter w("SGCC", kCalibrationVersion, what);
+std::string encode_calibration(const CameraCalibration& c, std::string_view jpeg, const std::string& what) {
+  ByteWriter w("SGCC", kCameraCalibrationVersion, what);
   calibration_fields(w, c);
+  w.u32(crc32(jpeg));
   return w.finish();
 }
 
-CameraCalibration decode_calibration(std::string_view blob, const std::string& what) {
-  ByteReader r(blob, "SGCC", kCalibrationVersion, what);
+CameraCalibration decode_calibration(std::string_view blob, std::string_view jpeg, const std::string& what) {
+  ByteReader r(blob, "SGCC", kCameraCalibrationVersion, what);
   CameraCalibration c;
   calibration_fields(r, c);
+  const uint32_t jpeg_crc = r.u32();
   r.finish();
+  require(jpeg_crc == crc32(jpeg), "{}: damaged data (JPEG checksum mismatch)", what);
   return c;
 }
 

@@ -158,8 +158,10 @@ void decode_map(std::string_view blob, const std::string& what, Map& map);
 std::string encode_frame(const Frame& frame, const std::string& what);
 Frame decode_frame(std::string_view blob, const std::string& what);
 
-std::string encode_calibration(const CameraCalibration& calibration, const std::string& what);
-CameraCalibration decode_calibration(std::string_view blob, const std::string& what);
+// A camera's calibration with the CRC-32 of its JPEG: the image is stored as its bytes (NAVSIM's
+// export copies them), so its checksum travels here, and decoding checks it.
+std::string encode_calibration(const CameraCalibration& calibration, std::string_view jpeg, const std::string& what);
+CameraCalibration decode_calibration(std::string_view blob, std::string_view jpeg, const std::string& what);
 
 // lidar2ego only; the points travel in their own blob (below).
 std::string encode_lidar_calibration(const LidarPointCloud& lidar, const std::string& what);

@@ -6,6 +6,7 @@
 #include <map>
 
 #include "common/atomic_file.h"
+#include "common/config.h"
 #include "common/error.h"
 
 namespace sgdrive {
@@ -16,11 +17,7 @@ using nlohmann::json;
 
 std::optional<json> read_optional_json(const fs::path& path) {
   if (!fs::exists(path)) return std::nullopt;
-  try {
-    return json::parse(read_file(path.string()));
-  } catch (const json::exception& e) {
-    fail("{}: not valid JSON ({})", path.string(), e.what());
-  }
+  return read_json_file(path.string());
 }
 
 // A special-token entry: "<|im_end|>", {"content": "<|im_end|>", ...} or null.

@@ -89,9 +89,22 @@ bool bool_field(const json& object, const char* key, bool fallback, const std::s
   return value.get<bool>();
 }
 
+// Keys of a Hugging Face tokenizer.json (and of its "model"); any other is a typo or a format
+// this reader does not know, and is refused rather than ignored.
+void require_known_keys(const json& object, std::initializer_list<const char*> known, const std::string& where) {
+  for (const auto& item : object.items())
+    if (std::none_of(known.begin(), known.end(), [&](const char* k) { return item.key() == k; }))
+      fail("{}: unknown field '{}'", where, item.key());
+}
+
 // Rejects pipelines this implementation would silently tokenize differently (§8.1).
 void check_pipeline(const json& file, const std::string& where) {
+  require_known_keys(file, {"version", "truncation", "padding", "added_tokens", "normalizer", "pre_tokenizer",
+                            "post_processor", "decoder", "model"}, where);
   const json& model = field(file, "model", where);
+  if (!model.is_object()) fail("{}: field 'model' must be an object", where);
+  require_known_keys(model, {"type", "dropout", "unk_token", "continuing_subword_prefix", "end_of_word_suffix",
+                             "fuse_unk", "byte_fallback", "ignore_merges", "vocab", "merges"}, where + ": model");
   if (model.contains("type") && model.at("type") != "BPE")
     fail("{}: model.type is {}, only BPE is supported", where, model.at("type").dump());
   if (bool_field(model, "byte_fallback", false, where)) fail("{}: model.byte_fallback true is not supported", where);
@@ -119,8 +132,7 @@ std::unordered_map<std::string, int32_t> read_vocab(const json& vocab, const std
   std::unordered_map<std::string, int32_t> out;
   out.reserve(vocab.size());
   for (const auto& [token, id] : vocab.items()) {
-    if (!id.is_number_integer()) fail("{}: vocabulary entry '{}' has a non-integer id", where, token);
-    out.emplace(token, id.get<int32_t>());
+    out.emplace(token, json_to<int32_t>(id, where, token));
   }
   return out;
 }

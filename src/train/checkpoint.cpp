@@ -2,17 +2,25 @@
 
 #include <ATen/CPUGeneratorImpl.h>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 
 #include "common/atomic_file.h"
 #include "common/config.h"
 #include "common/error.h"
 #include "model/vlm/safetensors.h"
+#include "train/train_config.h"
 
 namespace sgdrive {
 namespace {
@@ -137,12 +145,27 @@ std::string save_checkpoint(const std::string& run_dir, const torch::nn::Module&
   fs::remove_all(final_dir);
   fs::rename(temp_dir, final_dir);
   write_file_atomic((run / "latest").string(), step_folder(state.step) + "\n");
+  // The older checkpoints, and what saves killed before they finished left (.step-N.tmp-PID).
   for (const auto& entry : fs::directory_iterator(run)) {
     const std::string name = entry.path().filename().string();
-    if (entry.is_directory() && name.rfind("step-", 0) == 0 && entry.path() != final_dir) fs::remove_all(entry.path());
+    const bool older = name.rfind("step-", 0) == 0 && entry.path() != final_dir;
+    const bool unfinished = name.rfind(".step-", 0) == 0 && name.find(".tmp-") != std::string::npos;
+    if (entry.is_directory() && (older || unfinished)) fs::remove_all(entry.path());
   }
   return final_dir.string();
 }
+
+RunLock::RunLock(const std::string& run_dir) {
+  const std::string path = (fs::path(run_dir) / ".lock").string();
+  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  require(fd_ >= 0, "{}: cannot open ({})", path, std::strerror(errno));
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    ::close(fd_);
+    fail("{}: another process is training this run; wait for it, or stop it, before resuming", run_dir);
+  }
+}
+
+RunLock::~RunLock() { ::close(fd_); }
 
 bool has_checkpoint(const std::string& run_dir) { return fs::exists(fs::path(run_dir) / "latest"); }
 
@@ -171,8 +194,22 @@ RunConfigText run_config_text(const std::string& config_path, bool resume, const
                               const std::string& defaults) {
   if (!config_path.empty()) return {read_file(config_path), config_path};
   if (!resume) return {"{}\n", defaults};
+  const std::string started = (fs::path(run_dir) / "config.json").string();  // written as the run starts
+  if (!has_checkpoint(run_dir) && fs::is_regular_file(started)) return {read_file(started), started};
   const std::string checkpoint = latest_checkpoint(run_dir);
   return {checkpoint_config(checkpoint), checkpoint + "/config.json"};
+}
+
+void require_resumable_config(const std::string& stored, const std::string& given, const std::string& where) {
+  std::vector<std::string> fixed;
+  for (const std::string& field : json_differences(parse_json(stored, where), parse_json(given, where))) {
+    const std::string last = field.substr(field.rfind('.') + 1);
+    if (std::none_of(std::begin(kResumableTrainFields), std::end(kResumableTrainFields),
+                     [&](const char* f) { return last == f; }))
+      fixed.push_back(field.empty() ? "(the whole config)" : field);
+  }
+  require(fixed.empty(), "{}: the configuration differs from the run's in {}; resume with the run's own (only {} may change)",
+          where, fmt::join(fixed, ", "), fmt::join(kResumableTrainFields, ", "));
 }
 
 TrainState load_checkpoint(const std::string& run_dir, torch::nn::Module& model, ShardedAdamW& optimizer) {

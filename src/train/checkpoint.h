@@ -35,6 +35,21 @@ std::string save_checkpoint(const std::string& run_dir, const torch::nn::Module&
                             const std::string& config_json,
                             const std::map<std::string, torch::Tensor>* average = nullptr);
 
+// Held (RUN/.lock, flock) by the process that writes a run while it trains: a second process on
+// the same folder, a --resume started while the run still goes, is an Error naming the folder
+// rather than two writers mixing their checkpoints. The kernel releases it when the process
+// ends, killed or not.
+class RunLock {
+ public:
+  explicit RunLock(const std::string& run_dir);
+  ~RunLock();
+  RunLock(const RunLock&) = delete;
+  RunLock& operator=(const RunLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
 // The folder RUN/latest names; an Error when the run has none or it is missing.
 std::string latest_checkpoint(const std::string& run_dir);
 bool has_checkpoint(const std::string& run_dir);
@@ -56,8 +71,15 @@ void read_tensors_into(const std::string& path, const std::map<std::string, torc
 // config.json of a checkpoint folder.
 std::string checkpoint_config(const std::string& checkpoint_dir);
 
+// On resume, whether `given` may replace the run's `stored` configuration: they may differ only
+// in the fields of kResumableTrainFields (train/train_config.h), wherever they sit; otherwise an
+// Error naming `where` and every other field that differs. Text that differs in layout only is
+// the same configuration.
+void require_resumable_config(const std::string& stored, const std::string& given, const std::string& where);
+
 // A run's configuration and the name its errors go under: the file `config_path` if given, else
-// (on resume) the run's own from its latest checkpoint, else "{}" (every default) under `defaults`.
+// (on resume) the run's own from its latest checkpoint, or RUN/config.json when it was killed
+// before its first, else "{}" (every default) under `defaults`.
 struct RunConfigText {
   std::string json, where;
 };

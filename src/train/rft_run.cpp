@@ -85,6 +85,12 @@ RftRunConfig parse_rft_config(const std::string& text, const std::string& where)
   return c;
 }
 
+}  // namespace
+
+void check_rft_config(const std::string& text, const std::string& where) { parse_rft_config(text, where); }
+
+namespace {
+
 // The run config: the stage-3 file (or the stage-1 run's "stage3" section) with the stage-2 run's
 // planner fields, which the file may repeat but not change.
 std::string rft_config_json(const RftOptions& o, const std::string& world_run, std::string& where) {

@@ -30,6 +30,10 @@ struct RftOptions {
   bool shard_optimizer = false;  // ZeRO stage 1 over the ranks of a distributed job (TrainRun)
 };
 
+// Reads a stage-3 config as `train rft` will (an Error naming `where` and the field): a stage-1
+// run config's "stage3" section is checked before stage 1 starts.
+void check_rft_config(const std::string& text, const std::string& where);
+
 struct RftReport {
   int64_t scenes = 0, start_step = 0, steps = 0, total_steps = 0;
   double cache_seconds = 0, train_seconds = 0;

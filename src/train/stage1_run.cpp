@@ -17,7 +17,9 @@
 #include "model/vlm/weights.h"
 #include "model/world_model/image_object_head.h"
 #include "train/checkpoint.h"
+#include "train/planner_run.h"
 #include "train/process_group.h"
+#include "train/rft_run.h"
 #include "train/trainer.h"
 #include "train/stage1_evaluation.h"
 #include "train/stage1_train.h"
@@ -255,7 +257,30 @@ WorldRunConfig parse_world_run_config(const std::string& text, const std::string
   require(!agent.future_selection || std::abs(agent.future_horizon_s - c.features.future_idx) < 1e-9,
           "{}: the world model's agent.future_horizon_s {} s is not the features' future frame, {} s ahead", where,
           agent.future_horizon_s, c.features.future_idx);  // one future_idx is 1 s (features/sample.h)
+  // The later stages' sections, read as their runs will read them: a typo is found before stage 1.
+  if (!c.stage2.is_null()) parse_planner_run_config(c.stage2.dump(), where + ": stage2");
+  if (!c.stage3.is_null()) check_rft_config(c.stage3.dump(), where + ": stage3");
   return c;
+}
+
+namespace {
+
+// Each stage's frozen prefixes must name parameters of the network: a typo in stage 1b's is an
+// error before the first step, not after the vision pretraining and stage 1a.
+void require_frozen_prefixes(const SGDrive& model, const WorldRunConfig& config, const std::string& where) {
+  for (const auto& [stage, train] : {std::pair{"stage1a", &config.stage1a}, std::pair{"stage1b", &config.stage1b}}) {
+    const std::string prefix = unmatched_frozen_prefix(*model, train->frozen);
+    require(prefix.empty(), "{}: {}: field 'frozen': prefix '{}' matches no parameter", where, stage, prefix);
+  }
+}
+
+}  // namespace
+
+void check_world_run_config(const std::string& name_or_path) {
+  std::string where;
+  const std::string text = world_run_config_text(name_or_path, where);
+  const WorldRunConfig config = parse_world_run_config(text, where);
+  require_frozen_prefixes(make_sgdrive(config), config, where);
 }
 
 std::string world_run_config_text(const std::string& name_or_path, std::string& where) {
@@ -414,24 +439,36 @@ WorldTrainReport train_world(const WorldTrainOptions& options) {
   // The configuration: on resume the run's own (a different --config is an error), else --config.
   const std::string run_config_path = (fs::path(options.out) / "config.json").string();
   std::string where = run_config_path, config_json;
+  const auto given_config = [&] {
+    std::string text = world_run_config_text(options.config.empty() ? "tiny" : options.config, where);
+    return options.model.empty() ? text : with_pretrained_model(text, options.model);
+  };
   if (options.resume && fs::exists(run_config_path)) {
     config_json = read_file(run_config_path);
+    if (!options.config.empty()) {  // the run's own, or one that differs only where a resume may
+      const std::string given = given_config();
+      require_resumable_config(config_json, given, fmt::format("{} (resumed with --config {})", options.out, where));
+      config_json = given;
+    }
   } else {
     require(!fs::exists(run_config_path), "{}: already holds a stage-1 run; pass --resume or choose another folder",
             options.out);
-    config_json = world_run_config_text(options.config, where);
-    if (!options.model.empty()) config_json = with_pretrained_model(config_json, options.model);
+    config_json = given_config();
   }
   const WorldRunConfig config = parse_world_run_config(config_json, where);
   require(options.model.empty() || config.init_weights == fs::absolute(options.model).lexically_normal().string(),
           "{}: the run started from '{}', not --model '{}'", run_config_path, config.init_weights, options.model);
+  use_one_intra_op_thread();
+  vlm::LoadReport init;
+  SGDrive model = make_sgdrive(config, &init);
+  require_frozen_prefixes(model, config, where);  // all checked before the run writes anything
   group.barrier();  // every rank has looked for the run's config before rank 0 writes it
   if (group.main()) {
     fs::create_directories(options.out);
-    if (!fs::exists(run_config_path)) write_file_atomic(run_config_path, config_json);
+    if (!fs::exists(run_config_path) || read_file(run_config_path) != config_json)
+      write_file_atomic(run_config_path, config_json);
   }
 
-  use_one_intra_op_thread();
   WorldTrainReport report;
   const auto load_start = std::chrono::steady_clock::now();
   const Dataset dataset(options.data);
@@ -444,8 +481,6 @@ WorldTrainReport train_world(const WorldTrainOptions& options) {
   const bool evaluate = !options.eval_split.empty() &&
                         std::find(splits.begin(), splits.end(), options.eval_split) != splits.end();
   const Tokenizer tokenizer = sgdrive_tokenizer(config.tokenizer);
-  vlm::LoadReport init;
-  SGDrive model = make_sgdrive(config, &init);
   if (!config.init_weights.empty()) {
     const std::string path = (fs::path(options.out) / "init_weights.json").string();
     if (group.main() && !fs::exists(path)) write_init_report(path, config.init_weights, init, model);

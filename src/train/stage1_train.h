@@ -17,7 +17,9 @@ struct WorldTrainOptions {
   std::string data;         // dataset file
   std::string vision_data;  // the vision pretraining's data set (its `split`); empty: `data`
   std::string out;          // RUN/
-  std::string config = "tiny";  // a configs/sgdrive preset or a JSON file; on --resume the run's own
+  // A configs/sgdrive preset or a JSON file; empty: "tiny", or on --resume the run's own. Given on
+  // --resume, it must be the run's own but for the fields a resume may change (train/checkpoint.h).
+  std::string config;
   std::string model;  // a Hugging Face model directory: the config's vlm, tokenizer and init_weights
   std::string split = "train";
   std::string eval_split = "test";  // the world-head evaluation after stage 1b, when the data set has it
@@ -45,5 +47,10 @@ struct WorldTrainReport {
 };
 
 WorldTrainReport train_world(const WorldTrainOptions& options);
+
+// Everything train_world checks before its first step, without training: the run config (a
+// preset name or a JSON file) parses, its parts fit, the later stages' sections read, and each
+// stage's frozen prefixes name parameters of the network it builds.
+void check_world_run_config(const std::string& name_or_path);
 
 }  // namespace sgdrive

@@ -30,6 +30,7 @@ void read_config(ConfigReader& reader, TrainConfig& c) {
   reader.get<int64_t>("log_interval", c.log_interval, 1, kMaxSteps);
   reader.get<int64_t>("eval_interval", c.eval_interval, 0, kMaxSteps);
   reader.get<int64_t>("checkpoint_interval", c.checkpoint_interval, 0, kMaxSteps);
+  reader.get("checkpoint_minutes", c.checkpoint_minutes, 0.0, 1e6);
   require(c.steps > 0 || c.epochs > 0, "{}: 'steps' or 'epochs' must be positive", reader.where());
   reader.finish();
 }

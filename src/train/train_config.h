@@ -31,7 +31,11 @@ struct TrainConfig {
   uint64_t seed = 0;                // model initialisation, data order, torch's generator
   int64_t log_interval = 1;         // JSONL row every n steps
   int64_t eval_interval = 0;        // 0: no evaluation during training
-  int64_t checkpoint_interval = 0;  // 0: only the final checkpoint
+  int64_t checkpoint_interval = 0;  // also every n steps (0: not by steps)
+  // Also a checkpoint once this many minutes of training have passed since the last one (0: not
+  // by time), so a kill loses minutes, not a stage. The steps are the same either way: a resumed
+  // run continues bit for bit.
+  double checkpoint_minutes = 5;
 
   int64_t samples_per_step() const { return int64_t(batch_size) * grad_accumulation; }
   // The number of optimiser updates for a data set of `num_samples`.
@@ -39,6 +43,10 @@ struct TrainConfig {
 };
 
 void read_config(ConfigReader& reader, TrainConfig& config);
+
+// The fields of a TrainConfig a resumed run may change: they decide when the run logs and saves,
+// not what it computes.
+inline constexpr const char* kResumableTrainFields[] = {"log_interval", "checkpoint_interval", "checkpoint_minutes"};
 
 // The learning rate of the update with 0-based index `step` of `total_steps`: linear warm-up
 // lr·(step+1)/warmup, then constant or cosine from lr to min_lr over the remaining updates.

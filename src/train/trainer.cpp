@@ -2,16 +2,17 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <optional>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "common/atomic_file.h"
+#include "common/config.h"
 #include "common/error.h"
 #include "common/progress.h"
 #include "train/checkpoint.h"
@@ -27,22 +28,33 @@ std::string log_path(const TrainRun& run) { return (fs::path(run.dir) / "log.jso
 
 // A fresh run starts an empty log; a resumed one keeps the rows up to its checkpoint's step, so
 // the log reads as if the run had never stopped.
-void prepare_log(const TrainRun& run, int64_t resumed_step) {
+void prepare_log(const TrainRun& run, bool resume, int64_t resumed_step) {
   std::string kept;
-  if (run.resume && fs::exists(log_path(run))) {
+  if (resume && fs::exists(log_path(run))) {
     std::istringstream lines(read_file(log_path(run)));
     for (std::string line; std::getline(lines, line);) {
-      const nlohmann::json row = nlohmann::json::parse(line, nullptr, false);
-      if (!row.is_discarded() && row.value("step", int64_t(0)) <= resumed_step) kept += line + "\n";
+      const nlohmann::json row = parse_json_or_null(line);  // a killed writer's last line may be cut
+      if (row.is_object() && row["step"].is_number_integer() && row["step"].get<int64_t>() <= resumed_step)
+        kept += line + "\n";
     }
   }
   write_file_atomic(log_path(run), kept);
 }
 
-void append_log(const TrainRun& run, const nlohmann::json& row) {
-  std::ofstream out(log_path(run), std::ios::app);
-  out << row.dump() << "\n";
-  require(bool(out.flush()), "{}: cannot write", log_path(run));
+void append_log(const TrainRun& run, const nlohmann::json& row) { append_line(log_path(run), row.dump() + "\n"); }
+
+// A checkpoint's state must be one this run could have reached: a damaged or foreign state.json
+// would otherwise read as a finished run, or resume mid-epoch at the wrong sample.
+void require_reachable(const TrainState& state, const TrainConfig& config, int64_t total_steps, const std::string& dir) {
+  require(state.step <= total_steps, "{}/state.json: field 'step' = {} is beyond the run's {} steps", dir, state.step,
+          total_steps);
+  require(state.samples_seen == state.step * config.samples_per_step(),
+          "{}/state.json: field 'samples_seen' = {} is not step {} × {} samples per step", dir, state.samples_seen,
+          state.step, config.samples_per_step());
+}
+
+double minutes_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::ratio<60>>(std::chrono::steady_clock::now() - start).count();
 }
 
 }  // namespace
@@ -60,18 +72,24 @@ double clip_gradients(const std::vector<torch::Tensor>& params, double max_norm)
   return norm;
 }
 
+std::string unmatched_frozen_prefix(const torch::nn::Module& model, const std::vector<std::string>& frozen) {
+  const auto params = model.named_parameters();
+  for (const std::string& prefix : frozen)
+    if (std::none_of(params.begin(), params.end(), [&](const auto& p) { return p.key().rfind(prefix, 0) == 0; }))
+      return prefix;
+  return "";
+}
+
 std::vector<torch::Tensor> apply_freezing(torch::nn::Module& model, const std::vector<std::string>& frozen) {
+  const std::string unmatched = unmatched_frozen_prefix(model, frozen);
+  require(unmatched.empty(), "train config: 'frozen' prefix '{}' matches no parameter", unmatched);
   std::vector<torch::Tensor> trainable;
-  std::vector<bool> used(frozen.size(), false);
   for (auto& p : model.named_parameters()) {
-    bool freeze = false;
-    for (size_t i = 0; i < frozen.size(); ++i)
-      if (p.key().rfind(frozen[i], 0) == 0) freeze = used[i] = true;
+    const bool freeze = std::any_of(frozen.begin(), frozen.end(),
+                                    [&](const std::string& prefix) { return p.key().rfind(prefix, 0) == 0; });
     p.value().requires_grad_(!freeze);
     if (!freeze) trainable.push_back(p.value());
   }
-  for (size_t i = 0; i < frozen.size(); ++i)
-    require(used[i], "train config: 'frozen' prefix '{}' matches no parameter", frozen[i]);
   require(!trainable.empty(), "train config: every parameter is frozen");
   return trainable;
 }
@@ -91,20 +109,30 @@ TrainSummary train_model(const TrainConfig& config, torch::nn::Module& model, in
   TrainState state;
   std::optional<WeightAverage> average;
   if (config.ema_decay > 0) average.emplace(model, config.ema_decay);
-  if (run.resume) {
-    const std::string stored = checkpoint_config(latest_checkpoint(run.dir));
-    require(stored == run.config_json, "{}: the configuration differs from the run's config.json; resume with the same one",
-            run.dir);
+  // A run killed before its first checkpoint has nothing to resume: it starts again.
+  const bool resume = run.resume && has_checkpoint(run.dir);
+  std::optional<RunLock> lock;  // rank 0 writes the run, and nothing else may meanwhile
+  if (resume) {
+    if (group.main()) lock.emplace(run.dir);
+    const std::string latest = latest_checkpoint(run.dir);
+    require_resumable_config(checkpoint_config(latest), run.config_json, run.dir);
     state = load_checkpoint(run.dir, model, optimizer);
+    require_reachable(state, config, summary.total_steps, latest);
     spdlog::info("resuming {} at step {}", run.dir, state.step);
-    if (average) average->load((fs::path(latest_checkpoint(run.dir)) / kAverageFile).string());
+    if (average) average->load((fs::path(latest) / kAverageFile).string());
   } else {
-    require(!has_checkpoint(run.dir), "{}: already holds a training run; pass --resume or choose another folder", run.dir);
+    require(run.resume || !has_checkpoint(run.dir), "{}: already holds a training run; pass --resume or choose another folder",
+            run.dir);
+    if (run.resume) spdlog::info("{}: no checkpoint yet; starting the run", run.dir);
     group.barrier();  // every rank has looked before rank 0 writes
-    if (group.main()) fs::create_directories(run.dir);
+    if (group.main()) {  // the run's config from its start: what a --resume before the first checkpoint reads
+      fs::create_directories(run.dir);
+      lock.emplace(run.dir);
+      write_file_atomic((fs::path(run.dir) / "config.json").string(), run.config_json);
+    }
   }
   group.require_same_weights(model, run.label);
-  if (group.main()) prepare_log(run, state.step);
+  if (group.main()) prepare_log(run, resume, state.step);
   summary.start_step = state.step;
   rank_rows(group, config.batch_size, run.label + ": batch_size");  // checked before the first step
 
@@ -113,6 +141,7 @@ TrainSummary train_model(const TrainConfig& config, torch::nn::Module& model, in
   const int64_t end_step = run.stop_after > 0 ? std::min(summary.total_steps, run.stop_after) : summary.total_steps;
   Progress progress(run.label, size_t(std::max<int64_t>(0, end_step - state.step)), "steps");
   const auto start = std::chrono::steady_clock::now();
+  auto last_checkpoint = start;
   while (state.step < end_step) {
     const auto step_start = std::chrono::steady_clock::now();
     const double lr = learning_rate(config, state.step, summary.total_steps);
@@ -133,12 +162,14 @@ TrainSummary train_model(const TrainConfig& config, torch::nn::Module& model, in
       for (const auto& [name, t] : l.terms) terms[name] += t.item<double>() / config.grad_accumulation;
     }
     const ProcessGroup::Traffic traffic = group.average_gradients(params);
+    double minutes_unsaved = minutes_since(last_checkpoint);
     if (group.size() > 1) {  // the log shows the whole micro-batch's loss: the mean of the ranks'
-      std::vector<double> values = {total};
+      std::vector<double> values = {total, minutes_unsaved};
       for (const auto& [name, v] : terms) values.push_back(v);
-      values = group.mean(values);
+      values = group.mean(values);  // the ranks agree on the time too: saving is collective
       total = values[0];
-      size_t i = 1;
+      minutes_unsaved = values[1];
+      size_t i = 2;
       for (auto& [name, v] : terms) v = values[i++];
     }
     const double grad_norm = clip_gradients(params, config.grad_clip_norm);
@@ -169,12 +200,15 @@ TrainSummary train_model(const TrainConfig& config, torch::nn::Module& model, in
       append_log(run, {{"step", state.step}, {"eval", evaluate()}});
       model.train();
     }
-    if (state.step == end_step || (config.checkpoint_interval > 0 && state.step % config.checkpoint_interval == 0)) {
+    const bool by_steps = config.checkpoint_interval > 0 && state.step % config.checkpoint_interval == 0;
+    const bool by_time = config.checkpoint_minutes > 0 && minutes_unsaved >= config.checkpoint_minutes;
+    if (state.step == end_step || by_steps || by_time) {
       const OptimizerState moments = optimizer.gather_state(group);
       if (group.main())
         summary.checkpoint =
             save_checkpoint(run.dir, model, moments, state, run.config_json, average ? &average->tensors() : nullptr);
       group.barrier();  // no rank reads the run before its checkpoint is whole
+      last_checkpoint = std::chrono::steady_clock::now();
     }
     progress.advance();
   }

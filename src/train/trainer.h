@@ -67,6 +67,9 @@ struct TrainSummary {
 // max_norm > 0 gradients are scaled by max_norm / (norm + 1e-6) when that is below 1.
 double clip_gradients(const std::vector<torch::Tensor>& params, double max_norm);
 
+// The first prefix of `frozen` that starts no parameter name of `model` ("" when each does).
+std::string unmatched_frozen_prefix(const torch::nn::Module& model, const std::vector<std::string>& frozen);
+
 // Sets requires_grad = false on parameters whose name starts with a prefix of `frozen`; returns
 // the trainable ones. A prefix matching no parameter is an Error (a typo would train everything).
 std::vector<torch::Tensor> apply_freezing(torch::nn::Module& model, const std::vector<std::string>& frozen);

@@ -80,12 +80,19 @@ done
 cmp "$tmp/supplied.csv.out-pdms.csv" "$tmp/constant_velocity-pdms-1.csv"
 cmp "$tmp/supplied.csv.out-epdms.csv" "$tmp/constant_velocity-epdms-1.csv"
 grep -q '"agent": "trajectories"' "$tmp/supplied.csv.out-pdms.json"
-# A scene missing from the file, and one with a NaN pose, are scored valid = False with the reason
-# logged; the others keep their scores.
+# A scene missing from the file, and one with a NaN pose, cannot be scored: an error that counts
+# them and gives the reasons, and nothing written; with --allow-invalid they are scored
+# valid = False with the reasons logged, and the others keep their scores.
 first=$(sed -n 2p "$traj" | cut -d, -f1)
 second=$(awk -F, -v f="$first" 'NR > 1 && $1 != f { print $1; exit }' "$traj")
 awk -F, -v f="$first" -v s="$second" 'BEGIN { OFS = "," } $1 == f { next } $1 == s && $2 == 3 { $3 = "nan" } { print }' "$traj" >"$tmp/holes.csv"
-"$sgdrive" evaluate --data "$tmp/mini.sqlite" --split $split --agent trajectories --trajectories "$tmp/holes.csv" --out "$tmp/holes-out.csv" 2>"$tmp/err" >/dev/null
+if "$sgdrive" evaluate --data "$tmp/mini.sqlite" --split $split --agent trajectories --trajectories "$tmp/holes.csv" --out "$tmp/holes-out.csv" 2>"$tmp/err" >/dev/null; then
+  echo "unscored scenes accepted without --allow-invalid"; exit 1
+fi
+grep -q "2 of $(grep -c . <("$sgdrive" info --data "$tmp/mini.sqlite" --list $split)) scenes of split '$split' could not be scored with pdms (scene" "$tmp/err"
+grep -q -- "--allow-invalid" "$tmp/err"
+[ "$(wc -l <"$tmp/err")" -eq 1 ] && [ ! -e "$tmp/holes-out.csv" ] && [ ! -e "$tmp/holes-out.json" ]
+"$sgdrive" evaluate --data "$tmp/mini.sqlite" --split $split --agent trajectories --trajectories "$tmp/holes.csv" --out "$tmp/holes-out.csv" --allow-invalid 2>"$tmp/err" >/dev/null
 grep -q "no trajectory for scene $first" "$tmp/err"
 grep -q "scene $second: pose 3" "$tmp/err"
 [ "$(grep -c ',False,' "$tmp/holes-out.csv")" -eq 2 ]

@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <filesystem>
 #include <fstream>
@@ -22,6 +23,17 @@ fs::path temp_dir() {
   fs::path dir = fs::temp_directory_path() / ("sgdrive-common-" + std::to_string(::getpid()));
   fs::create_directories(dir);
   return dir;
+}
+
+// The message of the Error that `body` throws ("" when it throws none).
+template <typename F>
+std::string error_of(F body) {
+  try {
+    body();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
 }
 
 TEST(Config, ReadsFieldsKeepsDefaultsAndRejectsUnknownKeys) {
@@ -82,6 +94,53 @@ TEST(Config, MalformedFileNamesThePath) {
     EXPECT_NE(std::string(e.what()).find(p.string()), std::string::npos);
   }
   EXPECT_THROW(read_json_file((temp_dir() / "absent.json").string()), Error);
+  const fs::path fifo = temp_dir() / "fifo.json";  // would block a reader for ever
+  fs::remove(fifo);
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_EQ(error_of([&] { read_json_file(fifo.string()); }), fifo.string() + ": not a regular file");
+}
+
+TEST(Config, NumbersAreTakenOnlyAsWrittenAndWithinTheirType) {
+  const nlohmann::json c = parse_json(
+      R"({"wraps": 4294967297, "huge": 4294967300, "frac": 2.7, "neg": -1, "big": 1e300, "ok": 12, "whole": 3.0,
+          "list": [1, 2.5], "flag": 1})",
+      "c.json");
+  ConfigReader r(c, "c.json");
+  int i = 0;
+  uint32_t u = 0;
+  size_t size = 0;
+  float f = 0;
+  std::vector<int> list;
+  bool flag = false;
+  EXPECT_EQ(error_of([&] { r.get("wraps", i); }), "c.json: field 'wraps' = 4294967297 is out of range [-2147483648, 2147483647]");
+  EXPECT_EQ(error_of([&] { r.get("huge", u); }), "c.json: field 'huge' = 4294967300 is out of range [0, 4294967295]");
+  EXPECT_EQ(error_of([&] { r.get("frac", i); }), "c.json: field 'frac' must be an integer, got 2.7");
+  EXPECT_EQ(error_of([&] { r.get("whole", i); }), "c.json: field 'whole' must be an integer, got 3.0");
+  EXPECT_EQ(error_of([&] { r.get("neg", size); }), "c.json: field 'neg' = -1 is out of range [0, 18446744073709551615]");
+  EXPECT_EQ(error_of([&] { r.get("big", i); }), "c.json: field 'big' must be an integer, got 1e+300");
+  EXPECT_EQ(error_of([&] { r.get("big", f); }), "c.json: field 'big' = 1e+300 is out of range");
+  EXPECT_EQ(error_of([&] { r.get("list", list); }), "c.json: field 'list[1]' must be an integer, got 2.5");
+  EXPECT_EQ(error_of([&] { r.get("flag", flag); }), "c.json: field 'flag' must be true or false, got 1");
+  // A ranged field's error prints the value as written, not as converted.
+  EXPECT_EQ(error_of([&] { r.get("neg", i, 0, 5); }), "c.json: field 'neg' = -1 is out of range [0, 5]");
+  EXPECT_EQ(error_of([&] { r.get("wraps", i, 1, 65536); }), "c.json: field 'wraps' = 4294967297 is out of range [1, 65536]");
+  EXPECT_EQ(error_of([&] { r.get("frac", i, 1, 65536); }), "c.json: field 'frac' must be an integer, got 2.7");
+  r.get("ok", u);
+  EXPECT_EQ(u, 12u);
+}
+
+TEST(Config, ParsingRefusesRepeatedKeysDeepNestingAndOverflowingNumbers) {
+  EXPECT_EQ(error_of([] { parse_json(R"({"a": 1, "b": {"c": 1, "c": 2}})", "d.json"); }),
+            "d.json: key 'c' appears twice in one object");
+  EXPECT_EQ(error_of([] { parse_json(R"([{"c": 1}, {"c": 2}])", "d.json"); }), "");  // one per object
+  const int deep = 100000;
+  EXPECT_EQ(error_of([&] { parse_json(std::string(deep, '[') + std::string(deep, ']'), "deep.json"); }),
+            fmt::format("deep.json: JSON nested deeper than {} levels", kMaxJsonDepth));
+  EXPECT_EQ(error_of([&] { parse_json(std::string(kMaxJsonDepth, '[') + std::string(kMaxJsonDepth, ']'), "x"); }), "");
+  EXPECT_EQ(error_of([] { parse_json(R"({"a": 1e400})", "n.json"); }), "n.json: number out of range at byte 11");
+  EXPECT_EQ(error_of([] { parse_json(R"({"a": )", "s.json"); }), "s.json: invalid JSON at byte 7");
+  EXPECT_TRUE(parse_json_or_null(R"({"step": 3)").is_null());
+  EXPECT_EQ(parse_json_or_null(R"({"step": 3})")["step"], 3);
 }
 
 TEST(Presets, FileWithBaseMergesIntoTheBuiltinPreset) {

@@ -139,8 +139,8 @@ TEST_F(RoundTrip, MapsFramesAndScenesComeBackUnchanged) {
         ASSERT_EQ(fa.sensors.cameras.size(), fb.sensors.cameras.size());
         for (size_t k = 0; k < fa.sensors.cameras.size(); ++k) {
           EXPECT_EQ(fa.sensors.cameras[k].jpeg, fb.sensors.cameras[k].jpeg);
-          EXPECT_EQ(encode_calibration(fa.sensors.cameras[k].calibration, "a"),
-                    encode_calibration(fb.sensors.cameras[k].calibration, "a"));
+          EXPECT_EQ(encode_calibration(fa.sensors.cameras[k].calibration, "", "a"),
+                    encode_calibration(fb.sensors.cameras[k].calibration, "", "a"));
         }
         ASSERT_EQ(fa.sensors.lidar.has_value(), fb.sensors.lidar.has_value());
         if (fa.sensors.lidar) {

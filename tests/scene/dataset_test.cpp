@@ -654,9 +654,9 @@ TEST_F(DatasetTest, BadFilesGiveOneErrorNamingThePath) {
               "CREATE TABLE meta(key TEXT, value); INSERT INTO meta VALUES ('format', 'gpkg');");
   expect_open_error(file("other-meta.sqlite"), "format");
 
-  fs::copy_file(good, file("v2.sqlite"));
-  sqlite_exec(file("v2.sqlite"), "UPDATE meta SET value = 2 WHERE key = 'version'");
-  expect_open_error(file("v2.sqlite"), "version 2");
+  fs::copy_file(good, file("future.sqlite"));
+  sqlite_exec(file("future.sqlite"), "UPDATE meta SET value = 99 WHERE key = 'version'");
+  expect_open_error(file("future.sqlite"), "version 99");
 
   std::string bytes = read_file(good);
   write_file_atomic(file("truncated.sqlite"), bytes.substr(0, bytes.size() / 2));
@@ -687,7 +687,9 @@ TEST_F(DatasetTest, DamagedBlobsGiveErrorsNotCrashes) {
       {"empty frame", "frame", 0, [](std::string& b) { b.clear(); }, "too short"},
       {"flipped map byte", "map", 1, [](std::string& b) { b[40] ^= 1; }, "checksum"},
       {"cut LiDAR", "sensor", 2, [](std::string& b) { b.resize(b.size() - 3); }, "checksum"},
-      {"garbage JPEG", "sensor", 1, [](std::string& b) { b.assign(300, 'x'); }, "cannot decode"},
+      {"garbage JPEG", "sensor", 1, [](std::string& b) { b.assign(300, 'x'); }, "JPEG checksum mismatch"},
+      // One flipped bit decodes to a different picture; the checksum tells.
+      {"flipped JPEG bit", "sensor", 1, [](std::string& b) { b[b.size() / 2] ^= 0x10; }, "JPEG checksum mismatch"},
   };
   for (const Damage& damage : damages) {
     SCOPED_TRACE(damage.name);

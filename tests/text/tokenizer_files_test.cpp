@@ -155,7 +155,7 @@ TEST_F(TokenizerFiles, AModelDirectorysOtherFilesAddTokensAndNameTheSpecialOnes)
   expect_error("added_tokens.json", {{"<new>", 270}}, "the next free id is 264");
   write("added_tokens.json", "{}");
   expect_error("generation_config.json", {{"eos_token_id", 999}}, "999 is not a token id");
-  expect_error("generation_config.json", "{", "not valid JSON");  // a string: the file's text
+  expect_error("generation_config.json", "{", "invalid JSON");  // a string: the file's text
   std::filesystem::remove(dir_ / "generation_config.json");
   json lstrip = token("<x>", true);
   lstrip["lstrip"] = true;
@@ -215,7 +215,7 @@ TEST_F(TokenizerFiles, MalformedFilesGiveClearErrors) {
 
   f = small_tokenizer_json(true);
   f["model"]["vocab"]["a"] = "x";
-  EXPECT_TRUE(contains(load_error(f), "non-integer id"));
+  EXPECT_TRUE(contains(load_error(f), "must be an integer"));
 
   f = small_tokenizer_json(true);
   f["normalizer"] = nullptr;

@@ -175,6 +175,60 @@ TEST_F(EgoMlpWorld, ResumedRunIsBitIdenticalToAnUninterruptedOne) {
   EXPECT_NE(expect_error([&] { train_ego_mlp(changed); }).find("configuration differs"), std::string::npos);
 }
 
+// A resume may change when the run logs and saves, nothing that decides what it computes; it
+// clears what killed saves left; and a run killed before its first checkpoint starts again.
+TEST_F(EgoMlpWorld, ResumeKeepsWhatTheRunComputesAndRecoversFromKillsBeforeAnyCheckpoint) {
+  const EgoMlpTrainReport whole = train_ego_mlp(options("cadence-whole", kResumeConfig));
+  EgoMlpTrainOptions split = options("cadence", kResumeConfig);
+  split.stop_after = 6;
+  train_ego_mlp(split);
+  split.stop_after = 0;
+  split.resume = true;
+  nlohmann::json config = nlohmann::json::parse(kResumeConfig);
+  config["lr"] = 0.002;
+  config["batch_size"] = 4;
+  split.config_path = options("cadence", config.dump()).config_path;
+  EXPECT_EQ(expect_error([&] { train_ego_mlp(split); }),
+            split.out + ": the configuration differs from the run's in train.batch_size, train.lr; resume with the "
+                        "run's own (only log_interval, checkpoint_interval, checkpoint_minutes may change)");
+  config = nlohmann::json::parse(kResumeConfig);
+  config["checkpoint_interval"] = 5;
+  config["log_interval"] = 2;
+  split.config_path = options("cadence", config.dump()).config_path;
+  const fs::path stale = fs::path(split.out) / ".step-00000003.tmp-99999";  // a save killed midway
+  fs::create_directories(stale);
+  const EgoMlpTrainReport resumed = train_ego_mlp(split);
+  EXPECT_EQ(resumed.start_step, 6);
+  EXPECT_EQ(resumed.final_loss, whole.final_loss);
+  expect_same_tensors(latest_checkpoint(split.out) + "/model.safetensors",
+                      latest_checkpoint((dir_ / "cadence-whole").string()) + "/model.safetensors");
+  EXPECT_FALSE(fs::exists(stale));
+
+  // Killed before its first checkpoint: the folder holds the run's config.json and a log, no
+  // 'latest'. --resume, without --config, starts it again from that config.
+  EgoMlpTrainOptions early = options("early", kResumeConfig);
+  early.stop_after = 1;
+  train_ego_mlp(early);
+  for (const char* name : {"latest", "step-00000001"}) fs::remove_all(fs::path(early.out) / name);
+  early.stop_after = 0;
+  early.resume = true;
+  early.config_path.clear();
+  const EgoMlpTrainReport restarted = train_ego_mlp(early);
+  EXPECT_EQ(restarted.start_step, 0);
+  EXPECT_EQ(restarted.final_loss, whole.final_loss);
+  EXPECT_EQ(read_log(early.out).size(), 20u);
+
+  // One writer at a time: a second lock on the run is refused, naming it, until the first is gone.
+  {
+    const RunLock held(early.out);
+    EXPECT_EQ(expect_error([&] { RunLock second(early.out); }),
+              early.out + ": another process is training this run; wait for it, or stop it, before resuming");
+    early.config_path.clear();
+    EXPECT_NE(expect_error([&] { train_ego_mlp(early); }).find("another process"), std::string::npos);
+  }
+  EXPECT_NO_THROW(RunLock again(early.out));
+}
+
 TEST_F(EgoMlpWorld, DamagedCheckpointsAreErrorsNamingTheFile) {
   const EgoMlpTrainOptions base = options("base", R"({"steps": 3, "batch_size": 8})");
   train_ego_mlp(base);
@@ -210,6 +264,18 @@ TEST_F(EgoMlpWorld, DamagedCheckpointsAreErrorsNamingTheFile) {
                 .find("trian"),
             std::string::npos);
   EXPECT_NE(damaged("latest", [](const fs::path& d) { fs::remove_all(d); }).find("latest"), std::string::npos);
+  // A state no run of this config reaches: a step past its end, samples that are not its steps'.
+  const auto with_state = [](const char* field, int64_t value) {
+    return [=](const fs::path& d) {
+      nlohmann::json state = nlohmann::json::parse(read_file((d / "state.json").string()));
+      state[field] = value;
+      write_file_atomic((d / "state.json").string(), state.dump());
+    };
+  };
+  EXPECT_NE(damaged("far", with_state("step", 1000000000000000)).find("field 'step' = 1000000000000000 is beyond the run's 3 steps"),
+            std::string::npos);
+  EXPECT_NE(damaged("samples", with_state("samples_seen", 5)).find("field 'samples_seen' = 5 is not step 3"),
+            std::string::npos);
   EXPECT_NE(expect_error([&] { load_ego_mlp_agent((dir_ / "no-such-run").string()); }).find("no-such-run"),
             std::string::npos);
 }

@@ -105,7 +105,7 @@ TEST(HfConfig, WhatTheNetworkLacksIsRefusedByName) {
       {"layer", [](auto& c) { c["select_layer"] = -4; }, "select_layer = -4"},
       {"shuffle", [](auto& c) { c.erase("ps_version"); }, "ps_version = \"v1\""},
       {"missing", [](auto& c) { c["llm_config"].erase("rope_theta"); }, "llm_config: missing 'rope_theta'"},
-      {"type", [](auto& c) { c["vision_config"]["hidden_size"] = "big"; }, "'hidden_size' has the wrong type"},
+      {"type", [](auto& c) { c["vision_config"]["hidden_size"] = "big"; }, "field 'hidden_size' must be an integer"},
       {"range", [](auto& c) { c["vision_config"]["patch_size"] = 15; }, "not a multiple"},
   };
   for (const Case& k : cases) {

@@ -4,6 +4,7 @@
 
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "common/atomic_file.h"
@@ -70,6 +71,25 @@ TEST(Safetensors, F16AndF32RoundTrip) {
   EXPECT_TRUE(torch::equal(file.read("half", torch::kFloat32), values));
   EXPECT_EQ(file.read("float").sizes().vec(), (std::vector<int64_t>{2, 2}));
   EXPECT_TRUE(torch::equal(file.read("float"), values.reshape({2, 2})));
+}
+
+TEST(Safetensors, NonFiniteWeightsAreRefusedOnRead) {
+  TempDir dir("nan");
+  const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+  write_safetensors(dir.file("a.safetensors"), {{"ok", torch::ones({2, 2})},
+                                                {"nan", torch::tensor({1.f, nan}).to(torch::kBFloat16)},
+                                                {"inf", torch::tensor({{0.f}, {-inf}})}});
+  SafetensorsFile file(dir.file("a.safetensors"));
+  EXPECT_TRUE(torch::equal(file.read("ok"), torch::ones({2, 2})));
+  for (const std::string name : {"nan", "inf"})
+    try {
+      name == "inf" ? file.read_rows(name, 1, 1) : file.read(name, torch::kFloat32);
+      ADD_FAILURE() << name << " read";
+    } catch (const Error& e) {
+      EXPECT_EQ(std::string(e.what()),
+                dir.file("a.safetensors") + ": tensor '" + name + "' holds NaN or infinite values (diverged or damaged)");
+    }
+  EXPECT_EQ(file.read_rows("inf", 0, 1).item<float>(), 0.f);  // the finite row alone is fine
 }
 
 TEST(Safetensors, ReadsAHandWrittenFile) {
@@ -161,12 +181,12 @@ std::string one_tensor(const std::string& dtype, const std::string& shape, const
 TEST(Safetensors, MalformedFilesGiveErrorsNamingTheProblem) {
   const std::string data8(8, '\0');
   expect_rejected("abc", "too short");
-  expect_rejected(file_bytes("", ""), "not valid JSON");
+  expect_rejected(file_bytes("", ""), "invalid JSON");
   // Header length field larger than the rest of the file.
   std::string too_long = file_bytes("{}", "");
   too_long[0] = 100;
   expect_rejected(too_long, "header length 100 exceeds the 2 bytes");
-  expect_rejected(file_bytes("{\"w\": [", ""), "not valid JSON");
+  expect_rejected(file_bytes("{\"w\": [", ""), "invalid JSON");
   expect_rejected(file_bytes("[1, 2]", ""), "not a JSON object");
   expect_rejected(file_bytes(R"({"w": 3})", ""), "tensor 'w': header entry is not an object");
   expect_rejected(file_bytes(R"({"w":{"dtype":"F32","data_offsets":[0,8]}})", data8),

@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "common/atomic_file.h"
+#include "common/config.h"
 #include "common/error.h"
 #include "common/image.h"
 #include "model/vlm/safetensors.h"
@@ -26,7 +27,7 @@ double seconds_since(std::chrono::steady_clock::time_point start) {
 // InternVLChatModel.__init__: a `system_message` in config.json replaces the template's.
 std::string system_message(const std::string& dir) {
   const std::string path = (std::filesystem::path(dir) / "config.json").string();
-  const nlohmann::json config = nlohmann::json::parse(read_file(path));
+  const nlohmann::json config = read_json_file(path);
   if (!config.contains("system_message") || config["system_message"].is_null()) return internvl_system_prompt();
   require(config["system_message"].is_string(), "{}: system_message must be a string", path);
   return config["system_message"].get<std::string>();

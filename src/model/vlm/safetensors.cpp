@@ -170,12 +170,7 @@ SafetensorsFile::SafetensorsFile(const std::string& path) : path_(path) {
     data_start_ = 8 + header_size;
     const uint64_t data_size = file_size - data_start_;
 
-    nlohmann::json header;
-    try {
-      header = nlohmann::json::parse(text);
-    } catch (const nlohmann::json::exception& e) {
-      fail("{}: header is not valid JSON ({})", path, e.what());
-    }
+    const nlohmann::json header = parse_json(text, path + ": header");
     require(header.is_object(), "{}: header is not a JSON object", path);
     for (const auto& [name, info] : header.items()) {
       if (name == "__metadata__") {
@@ -217,11 +212,17 @@ const TensorEntry& SafetensorsFile::entry(const std::string& name) const {
   return it->second;
 }
 
+void SafetensorsFile::require_finite(const torch::Tensor& t, const std::string& name) const {
+  require(torch::isfinite(t).all().item<bool>(), "{}: tensor '{}' holds NaN or infinite values (diverged or damaged)",
+          path_, name);
+}
+
 torch::Tensor SafetensorsFile::read(const std::string& name, std::optional<torch::ScalarType> dtype) const {
   const TensorEntry& e = entry(name);
   torch::Tensor t = torch::empty(e.shape, torch::dtype(to_scalar_type(e.dtype)));
   require(pread_all(fd_, t.data_ptr(), e.end - e.begin, data_start_ + e.begin),
           "{}: tensor '{}' could not be read (file truncated?)", path_, name);
+  require_finite(t, name);
   if (dtype && *dtype != t.scalar_type()) t = t.to(*dtype);
   return t;
 }
@@ -238,6 +239,7 @@ torch::Tensor SafetensorsFile::read_rows(const std::string& name, int64_t first,
   const uint64_t row_bytes = rows > 0 ? (e.end - e.begin) / uint64_t(rows) : 0;
   require(pread_all(fd_, t.data_ptr(), row_bytes * uint64_t(count), data_start_ + e.begin + row_bytes * uint64_t(first)),
           "{}: tensor '{}' could not be read (file truncated?)", path_, name);
+  require_finite(t, name);
   if (dtype && *dtype != t.scalar_type()) t = t.to(*dtype);
   return t;
 }

@@ -53,7 +53,8 @@ class SafetensorsFile {
   const std::map<std::string, TensorEntry>& entries() const { return entries_; }
   const TensorEntry& entry(const std::string& name) const;  // fails naming file and tensor
 
-  // The tensor in the file's dtype, or converted to `dtype` when given.
+  // The tensor in the file's dtype, or converted to `dtype` when given. A NaN or infinity in it is
+  // an Error naming file and tensor: weights that diverged must not plan silently.
   torch::Tensor read(const std::string& name, std::optional<torch::ScalarType> dtype = std::nullopt) const;
   // Rows [first, first + count) along the first dimension only (a cache read of a few samples
   // from a large shard); rows outside the tensor are an Error naming file and tensor.
@@ -61,6 +62,8 @@ class SafetensorsFile {
                           std::optional<torch::ScalarType> dtype = std::nullopt) const;
 
  private:
+  void require_finite(const torch::Tensor& t, const std::string& name) const;
+
   std::string path_;
   int fd_ = -1;
   uint64_t data_start_ = 0;  // 8 + header length

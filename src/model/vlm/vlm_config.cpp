@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "common/atomic_file.h"
+#include "common/config.h"
 #include "common/presets.h"
 
 namespace sgdrive::vlm {
@@ -87,11 +88,7 @@ class HfConfig {
   T get(const std::string& key) const {
     const nlohmann::json* v = find(key);
     require(v != nullptr, "{}: missing '{}'", where_, key);
-    try {
-      return v->get<T>();
-    } catch (const nlohmann::json::exception&) {
-      fail("{}: '{}' has the wrong type ({})", where_, key, v->type_name());
-    }
+    return json_to<T>(*v, where_, key);
   }
   template <typename T>
   T get(const std::string& key, T fallback) const {
@@ -121,13 +118,7 @@ class HfConfig {
 VlmConfig read_hf_vlm_config(const std::string& dir) {
   const std::string path = (std::filesystem::path(dir) / "config.json").string();
   require(std::filesystem::is_regular_file(path), "{}: no config.json (a Hugging Face model directory holds one)", dir);
-  nlohmann::json json;
-  try {
-    json = nlohmann::json::parse(read_file(path));
-  } catch (const nlohmann::json::exception& e) {
-    fail("{}: not valid JSON ({})", path, e.what());
-  }
-  const HfConfig root(json, path);
+  const HfConfig root(read_json_file(path), path);
   const std::string architecture = root.architecture();
   require(architecture == "InternVLChatModel", "{}: architecture '{}' is not supported (InternVLChatModel only)", path,
           architecture);
