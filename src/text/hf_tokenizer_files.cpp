@@ -72,8 +72,9 @@ std::map<int32_t, AddedToken> added_tokens_file(const json& file, const std::str
   require(file.is_object(), "{}: expected an object of token → id", where);
   std::map<int32_t, AddedToken> out;
   for (const auto& [content, id] : file.items()) {
-    require(id.is_number_integer() && id.get<int64_t>() >= 0, "{}: '{}' has no valid id", where, content);
-    out[id.get<int32_t>()] = {content, true};
+    const int32_t value = json_to<int32_t>(id, where, content);
+    require(value >= 0, "{}: '{}' has no valid id", where, content);
+    out[value] = {content, true};
   }
   return out;
 }

@@ -40,6 +40,12 @@ grep -q "rank 1 of 2 joined the job" "$tmp/ego2.log"
 compare "$tmp/ego1" "$tmp/ego2"
 SGDRIVE_QUIET=1 launch "${ego[@]}" --out "$tmp/ego2z" --shard-optimizer >/dev/null 2>&1
 for f in model.safetensors optimizer.safetensors; do cmp "$tmp/ego2/step-00000006/$f" "$tmp/ego2z/step-00000006/$f"; done
+# Saves by time are collective too: the ranks agree on the time since the last (its mean), so a
+# save every step by the clock neither hangs a rank nor changes a step.
+sed 's/"eval_interval": 0/"eval_interval": 0, "checkpoint_minutes": 1e-6/' "$tmp/ego.json" >"$tmp/ego_timed.json"
+SGDRIVE_QUIET=1 SGDRIVE_DIST_TIMEOUT=60 launch train ego-mlp --data "$tmp/mini.sqlite" --config "$tmp/ego_timed.json" \
+  --threads 1 --out "$tmp/ego2t" --shard-optimizer >/dev/null 2>"$tmp/ego2t.log" || { cat "$tmp/ego2t.log"; exit 1; }
+for f in model.safetensors optimizer.safetensors; do cmp "$tmp/ego2z/step-00000006/$f" "$tmp/ego2t/step-00000006/$f"; done
 
 # Any launcher that sets torchrun's variables works, e.g. two ranks started by hand. (Debian's
 # torchrun, torch 1.13 on Python 3.11, fails before starting a rank: its elastic agent's Std flags.)

@@ -33,8 +33,8 @@ same_run() {
   if ls -a "$2" | grep -q '\.tmp-'; then echo "FAIL: $2 keeps a killed save: $(ls -a "$2")"; exit 1; fi
 }
 
-# The ego MLP: 1500 steps, a checkpoint every 7, two kills.
-echo '{"train": {"steps": 1500, "batch_size": 4, "checkpoint_interval": 7, "log_interval": 1, "seed": 2}}' >"$tmp/mlp.json"
+# The ego MLP: 1500 steps, a checkpoint every 60 ms (train.checkpoint_minutes), two kills.
+echo '{"train": {"steps": 1500, "batch_size": 4, "checkpoint_minutes": 0.001, "log_interval": 1, "seed": 2}}' >"$tmp/mlp.json"
 mlp=("$sgdrive" train ego-mlp --data "$tmp/data.sqlite" --config "$tmp/mlp.json" --threads 1)
 "${mlp[@]}" --out "$tmp/mlp-whole" >/dev/null
 step=$((RANDOM % 700 + 1))
