@@ -280,7 +280,13 @@ void check_world_run_config(const std::string& name_or_path) {
   std::string where;
   const std::string text = world_run_config_text(name_or_path, where);
   const WorldRunConfig config = parse_world_run_config(text, where);
-  require_frozen_prefixes(make_sgdrive(config), config, where);
+  SGDrive model = make_sgdrive(config);
+  require_frozen_prefixes(model, config, where);
+  if (config.vision_pretraining.enabled) {  // it trains a module of its own names
+    const std::string prefix = unmatched_frozen_prefix(VisionPretrainer(model), config.vision_pretraining.train.frozen);
+    require(prefix.empty(), "{}: vision_pretraining: train: field 'frozen': prefix '{}' matches no parameter", where,
+            prefix);
+  }
 }
 
 std::string world_run_config_text(const std::string& name_or_path, std::string& where) {

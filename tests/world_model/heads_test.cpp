@@ -491,50 +491,6 @@ TEST(QuerySelection, FutureQueriesStartFromTheCurrentPredictionsMovedByTheEgo) {
   EXPECT_FALSE(torch::allclose(now, states.agent_references, 1e-3, 1e-3));  // the head's own centres, not the proposals
 }
 
-TEST(AgentHead, AnchoredCentresStartAtTheirCellsAndReachOneCell) {
-  AgentHeadConfig c = tiny().agent;
-  c.anchor_rings = 2, c.anchor_bearings = 2, c.anchor_fov_deg = 60;  // x_max 32: rings of 16 m, bearings of 30°
-  AgentHead head(8, c);
-  const double deg = M_PI / 180;
-  auto centre_of = [&](float bias_x, float bias_y) {
-    torch::NoGradGuard no_grad;
-    auto* last = head->state_mlp[head->state_mlp->size() - 1]->as<torch::nn::Linear>();
-    last->weight.zero_();
-    last->bias.zero_();
-    last->bias[0] = bias_x, last->bias[1] = bias_y;  // raw x, y → tanh(±20) = ±1
-    return head->forward(torch::randn({1, 4, 8})).boxes[0].narrow(1, 0, 2);
-  };
-  // raw 0: query q = ring · 2 + bearing sits at range 8 or 24 m, bearing −15° or +15°.
-  const torch::Tensor at_anchor = centre_of(0, 0);
-  const double ranges[] = {8, 8, 24, 24}, bearings[] = {-15, 15, -15, 15};
-  for (int q = 0; q < 4; ++q) {
-    EXPECT_NEAR(at_anchor[q][0].item<double>(), ranges[q] * std::cos(bearings[q] * deg), 1e-4) << q;
-    EXPECT_NEAR(at_anchor[q][1].item<double>(), ranges[q] * std::sin(bearings[q] * deg), 1e-4) << q;
-  }
-  // Saturated: one cell further in range (+16 m) and bearing (+30°).
-  const torch::Tensor reach = centre_of(20, 20);
-  EXPECT_NEAR(reach[0][0].item<double>(), 24 * std::cos(15 * deg), 1e-4);
-  EXPECT_NEAR(reach[0][1].item<double>(), 24 * std::sin(15 * deg), 1e-4);
-  EXPECT_NEAR(reach[3][0].item<double>(), 40 * std::cos(45 * deg), 1e-4);
-  EXPECT_THROW(head->forward(torch::randn({1, 5, 8})), Error);  // 5 tokens for 4 anchors
-}
-
-TEST(AgentHead, AnchorGridMustCoverTheAgentTokens) {
-  auto load = [](const char* agent) {
-    PresetJson preset = load_preset_json("world_model", "tiny", "test");
-    // Anchors instead of tiny's query selection (and so without the future queries that track it).
-    preset.json["agent"].update({{"query_selection", false}, {"future_selection", false}});
-    preset.json["agent"].update(nlohmann::json::parse(agent));
-    WorldModelConfig c;
-    ConfigReader r(preset.json, "test");
-    read_config(r, c);
-  };
-  EXPECT_NO_THROW(load(R"({"anchor_rings": 4, "anchor_bearings": 4})"));  // tiny: 16 agent tokens
-  EXPECT_THROW(load(R"({"anchor_rings": 4, "anchor_bearings": 3})"), Error);
-  EXPECT_THROW(load(R"({"anchor_rings": 4})"), Error);
-  EXPECT_THROW(load(R"({"anchor_rings": 4, "anchor_bearings": 4, "query_selection": true})"), Error);
-}
-
 TEST(AgentTruth, FromTargets) {
   AgentTarget a;
   a.label = 2;

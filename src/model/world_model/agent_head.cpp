@@ -30,31 +30,16 @@ AgentHeadImpl::AgentHeadImpl(int64_t d, const AgentHeadConfig& c, double linear_
   state_mlp = register_module("state_mlp", relu_mlp(d, c.state_hidden, kBoxDims));
   class_mlp = register_module("class_mlp", relu_mlp(d, c.class_hidden, kAgentClasses));
   init_world_weights(*this, linear_init_std);
-  if (c.anchor_rings > 0) {
-    // Query q = ring · bearings + bearing; ring and bearing at their cells' middles.
-    const torch::Tensor index = torch::arange(c.anchor_rings * c.anchor_bearings, torch::kFloat32);
-    const torch::Tensor ring = torch::floor(index / c.anchor_bearings), bearing = index - ring * c.anchor_bearings;
-    cell_range_ = c.x_max / c.anchor_rings;
-    cell_bearing_ = c.anchor_fov_deg * M_PI / 180 / c.anchor_bearings;
-    anchor_range = register_buffer("anchor_range", (ring + 0.5) * cell_range_);
-    anchor_bearing = register_buffer("anchor_bearing", (bearing + 0.5 - c.anchor_bearings / 2.0) * cell_bearing_);
-  }
 }
 
 torch::Tensor AgentHeadImpl::centre(const torch::Tensor& raw, const torch::Tensor& references) const {
   const torch::Tensor u = torch::tanh(raw.narrow(2, 0, 2));
   if (references.defined()) return references + u * config_.reference_offset_m;
-  if (!anchor_range.defined())
-    return torch::stack({(u.select(2, 0) + 1) / 2 * config_.x_max, u.select(2, 1) * config_.y_max}, 2);
-  const torch::Tensor range = anchor_range + u.select(2, 0) * cell_range_;
-  const torch::Tensor bearing = anchor_bearing + u.select(2, 1) * cell_bearing_;
-  return torch::stack({range * torch::cos(bearing), range * torch::sin(bearing)}, 2);
+  return torch::stack({(u.select(2, 0) + 1) / 2 * config_.x_max, u.select(2, 1) * config_.y_max}, 2);
 }
 
 AgentPrediction AgentHeadImpl::forward(const torch::Tensor& tokens, const torch::Tensor& references) {
   const torch::Tensor raw = state_mlp->forward(tokens);
-  const int64_t anchors = anchor_range.defined() ? anchor_range.size(0) : 0;
-  require(anchors == 0 || raw.size(1) == anchors, "agent head: {} agent tokens for {} anchors", raw.size(1), anchors);
   require(!references.defined() || references.sizes() == raw.narrow(2, 0, 2).sizes(),
           "agent head: references must be [B, {}, 2]", raw.size(1));
   const torch::Tensor yaw = torch::tanh(raw.select(2, 6)) * M_PI;

@@ -24,19 +24,16 @@ class AgentHeadImpl : public torch::nn::Module {
   AgentHeadImpl(int64_t hidden, const AgentHeadConfig& config, double linear_init_std = kReleasedLinearStd);
   // tokens [B, Q, d] → per token a box and class logits. The box is squashed (§6.2):
   // x = (tanh + 1) / 2 · x_max ∈ (0, x_max), y = tanh · y_max, yaw = tanh · π; z, l, w, h linear.
-  // With anchors the centre is instead range = r_q + tanh · Δr, bearing = θ_q + tanh · Δθ around
-  // query q's anchor (r_q, θ_q), Δr and Δθ one cell. With `references` [B, Q, 2] (query
-  // selection) it is reference + tanh · reference_offset_m per axis.
+  // With `references` [B, Q, 2] (query selection) the centre is instead reference + tanh ·
+  // reference_offset_m per axis.
   AgentPrediction forward(const torch::Tensor& tokens, const torch::Tensor& references = {});
 
   torch::nn::Sequential state_mlp{nullptr}, class_mlp{nullptr};
-  torch::Tensor anchor_range, anchor_bearing;  // [Q] buffers (undefined without anchors)
 
  private:
   torch::Tensor centre(const torch::Tensor& raw, const torch::Tensor& references) const;  // → x, y [B, Q, 2]
 
   AgentHeadConfig config_;
-  double cell_range_ = 0, cell_bearing_ = 0;  // one anchor cell: metres, radians
 };
 TORCH_MODULE(AgentHead);
 

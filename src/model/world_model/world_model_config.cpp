@@ -88,18 +88,12 @@ void read_config(ConfigReader& r, AgentHeadConfig& c) {
   r.get("class_hidden", c.class_hidden);
   r.get("x_max", c.x_max, 1e-3, 1e4);
   r.get("y_max", c.y_max, 1e-3, 1e4);
-  r.get("anchor_rings", c.anchor_rings, 0, 1024);
-  r.get("anchor_bearings", c.anchor_bearings, 0, 1024);
-  r.get("anchor_fov_deg", c.anchor_fov_deg, 1e-3, 180.0);
   r.get("query_selection", c.query_selection);
   r.get("reference_offset_m", c.reference_offset_m, 1e-3, 1000.0);
   r.get("selection_suppression_m", c.selection_suppression_m, 0.0, 1000.0);
   r.get("future_selection", c.future_selection);
   r.get("future_horizon_s", c.future_horizon_s, 0.0, 100.0);
   r.finish();
-  require((c.anchor_rings == 0) == (c.anchor_bearings == 0),
-          "{}: fields 'anchor_rings' and 'anchor_bearings' must both be 0 (no anchors) or both positive", r.where());
-  require(!(c.query_selection && c.anchor_rings > 0), "{}: query_selection and anchors exclude each other", r.where());
   require(!c.future_selection || c.query_selection, "{}: future_selection needs query_selection", r.where());
   for (const auto* widths : {&c.state_hidden, &c.class_hidden})
     for (int w : *widths) require(w >= 1, "{}: hidden widths must be positive (got {})", r.where(), w);
@@ -162,10 +156,6 @@ void read_config(ConfigReader& r, WorldModelConfig& c) {
   require(c.queries.occ == 0 || c.queries.occ == c.occupancy.tokens(),
           "{}: queries.occ_tokens {} must be occupancy.token_grid² = {} (or 0 to disable the scene group)", at,
           c.queries.occ, c.occupancy.tokens());
-  const int anchors = c.agent.anchor_rings * c.agent.anchor_bearings;
-  require(anchors == 0 || anchors == c.queries.agent,
-          "{}: agent.anchor_rings × anchor_bearings = {} must equal queries.agent_tokens {} (one anchor per query)", at,
-          anchors, c.queries.agent);
 }
 
 WorldModelConfig load_world_model_config(const std::string& name_or_path) {

@@ -89,14 +89,6 @@ struct AgentHeadConfig {
   std::vector<int> class_hidden = {1536, 1536, 1536, 192};        // → 4
   double x_max = 32;  // x = (tanh + 1) / 2 · x_max
   double y_max = 20;  // y = tanh · y_max
-  // Anchored boxes (not in the released code; off when rings = 0): query i owns the centre of one
-  // cell of a polar grid over the camera wedge (rings × bearings cells = the agent tokens, ring k
-  // at range (k + ½)·x_max / rings, bearing at the cell's middle angle of ±fov_deg / 2), and
-  // predicts its box centre as that anchor plus at most one cell in range and bearing. Matching
-  // is then spatial from the first step, so each query learns "is there an agent in my cell"
-  // instead of every query regressing the mean box (what the released head does on few scenes).
-  int anchor_rings = 0, anchor_bearings = 0;
-  double anchor_fov_deg = 60;
   // Query selection (not in the released code; DETR's two-stage variant, Zhu et al. 2021): the
   // vision pretraining's head (image_object_head.h, kept in the model) scores the newest frame's
   // visual tokens; the agent queries at t start from the top-`agent_tokens` tokens' features
