@@ -92,14 +92,18 @@ sgdrive_library(sgdrive_train train sgdrive_model sgdrive_agents sgdrive_feature
                 ${TORCH_LIBRARIES})
 target_precompile_headers(sgdrive_train REUSE_FROM sgdrive_model)
 
+# The learned agents (the ego MLP, SGDrive's planner and its text answer) driving with a run's
+# checkpoints: torch inside, plain-C++ headers (the agents/ interface), beside the torch-free agents/.
+sgdrive_library(sgdrive_learned_agents learned_agents sgdrive_agents sgdrive_train sgdrive_model ${TORCH_LIBRARIES})
+target_precompile_headers(sgdrive_learned_agents REUSE_FROM sgdrive_model)
+
 # `sgdrive bench vlm | plan | train`: the time and memory of the model's pieces, a torch target
 # like train/ (the CLI calls it through plain-C++ headers).
 sgdrive_library(sgdrive_benchmarks benchmarks sgdrive_train sgdrive_model ${TORCH_LIBRARIES})
 target_precompile_headers(sgdrive_benchmarks REUSE_FROM sgdrive_model)
 
-# The benchmark loop of `sgdrive evaluate` and the demo: torch-free code, linking the learned agents
-# of train/.
-sgdrive_library(sgdrive_evaluation evaluation sgdrive_agents sgdrive_metrics sgdrive_navsim sgdrive_train)
+# The benchmark loop of `sgdrive evaluate` and the demo: torch-free code, linking the learned agents.
+sgdrive_library(sgdrive_evaluation evaluation sgdrive_agents sgdrive_learned_agents sgdrive_metrics sgdrive_navsim)
 # The demo's pipeline, its ablations and its report.
 sgdrive_library(sgdrive_pipeline pipeline sgdrive_evaluation sgdrive_report sgdrive_simworld sgdrive_train)
 
@@ -145,7 +149,7 @@ if(SGDRIVE_TESTS)
   endforeach()
   sgdrive_tests(evaluation sgdrive_evaluation sgdrive_simworld)  # scores a small generated world
   sgdrive_fast_allocator(test_evaluation)
-  sgdrive_tests(train sgdrive_train sgdrive_simworld)  # needs a small world to train on
+  sgdrive_tests(train sgdrive_train sgdrive_learned_agents sgdrive_simworld)  # a small world to train on; the agents of its runs
   if(TARGET test_train)
     sgdrive_torch_target(test_train)
   endif()

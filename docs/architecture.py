@@ -9,7 +9,7 @@ libtorch.
 """
 from pathlib import Path
 
-W, H = 1120, 600
+W, H = 1290, 600
 BOX_W, BOX_H = 150, 64
 
 # name: (x, y, torch, lines under the name)
@@ -20,7 +20,8 @@ BOXES = {
     "features/": (460, 60, False, ["model inputs and", "training targets"]),
     "text/":     (460, 200, False, ["Qwen2 tokenizer,", "chat template"]),
     "model/":    (670, 60, True, ["vlm/ world_model/ planner/", "InternVL3, SGDrive"]),
-    "train/":    (880, 60, True, ["stages 1-3, ego MLP,", "learned agents, c10d"]),
+    "train/":    (880, 60, True, ["stages 1-3, caches,", "inference, c10d"]),
+    "learned_agents/": (1100, 130, True, ["ego MLP, SGDrive,", "its text answer"]),
     "metrics/":  (460, 340, False, ["metric cache, LQR,", "PDMS, EPDMS"]),
     "agents/":   (670, 340, False, ["human, const. vel.,", "PDM-Closed, files"]),
     "report/":   (670, 200, False, ["bird's-eye figures,", "plots, tables"]),
@@ -33,7 +34,8 @@ BOXES = {
 ARROWS = [
     ("simworld/", "scene/"), ("navsim/", "scene/"), ("scene/", "features/"), ("text/", "features/"),
     ("features/", "model/"), ("model/", "train/"), ("scene/", "metrics/"), ("metrics/", "agents/"),
-    ("navsim/", "agents/"), ("agents/", "train/"), ("train/", "evaluation/"), ("agents/", "evaluation/"),
+    ("navsim/", "agents/"), ("agents/", "train/"), ("train/", "learned_agents/"), ("learned_agents/", "evaluation/"),
+    ("agents/", "evaluation/"),
     ("evaluation/", "cli/"), ("pipeline/", "cli/"), ("evaluation/", "pipeline/"),
     ("report/", "pipeline/"), ("geometry/", "scene/"), ("features/", "report/"),
 ]

@@ -4,10 +4,10 @@
 
 #include "cli/commands.h"
 #include "common/progress.h"
-#include "train/ego_mlp_agent.h"
+#include "train/ego_mlp_train.h"
 #include "train/job.h"
 #include "train/rft_run.h"
-#include "train/sgdrive_agent.h"
+#include "train/stage2_train.h"
 #include "train/stage1_train.h"
 
 namespace sgdrive::cli {

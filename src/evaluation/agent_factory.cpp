@@ -3,8 +3,8 @@
 #include "agents/simple_agents.h"
 #include "agents/trajectory_file_agent.h"
 #include "common/error.h"
-#include "train/ego_mlp_agent.h"
-#include "train/sgdrive_agent.h"
+#include "learned_agents/ego_mlp_agent.h"
+#include "learned_agents/sgdrive_agent.h"
 
 namespace sgdrive {
 

@@ -10,7 +10,7 @@
 
 namespace sgdrive {
 
-// How the learned agents decode (train/sgdrive_agent.h): the sgdrive agent's noise seed and the
+// How the learned agents decode (learned_agents/sgdrive_agent.h): the sgdrive agent's noise seed and the
 // text agent's decoding.
 struct AgentOptions {
   std::string noise = "per-scene";     // per-scene | per-log

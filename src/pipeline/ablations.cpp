@@ -10,7 +10,7 @@
 #include "common/presets.h"
 #include "evaluation/evaluate.h"
 #include "evaluation/results.h"
-#include "train/sgdrive_agent.h"
+#include "train/stage2_train.h"
 #include "train/stage1_train.h"
 
 namespace sgdrive {

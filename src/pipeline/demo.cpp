@@ -9,9 +9,9 @@
 #include "evaluation/evaluate.h"
 #include "pipeline/ablations.h"
 #include "pipeline/demo_report.h"
-#include "train/ego_mlp_agent.h"
+#include "train/ego_mlp_train.h"
 #include "train/rft_run.h"
-#include "train/sgdrive_agent.h"
+#include "train/stage2_train.h"
 #include "train/stage1_train.h"
 #include "simworld/generate.h"
 

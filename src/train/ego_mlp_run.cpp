@@ -13,7 +13,7 @@
 #include "common/progress.h"
 #include "model/torch_threads.h"
 #include "train/checkpoint.h"
-#include "train/ego_mlp_agent.h"
+#include "train/ego_mlp_train.h"
 #include "train/trainer.h"
 
 namespace sgdrive {
@@ -31,6 +31,13 @@ EgoMlpRunConfig parse_ego_mlp_run_config(const std::string& text, const std::str
   ConfigReader reader(json, where);
   read_config(reader, config);
   return config;
+}
+
+std::array<float, 8> ego_status_features(const AgentInput& input) {
+  const AgentEgoStatus& now = input.current();
+  const std::array<float, 4>& c = now.command;
+  return {float(now.velocity.x), float(now.velocity.y), float(now.acceleration.x), float(now.acceleration.y),
+          c[0], c[1], c[2], c[3]};
 }
 
 EgoMlpData load_ego_mlp_data(const Dataset& data, const std::string& split, int num_poses, int threads) {

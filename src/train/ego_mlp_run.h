@@ -1,4 +1,4 @@
-// The configuration and data of an ego-MLP run (torch side of ego_mlp_agent.h).
+// The configuration and data of an ego-MLP run (torch side of ego_mlp_train.h).
 #pragma once
 
 #include <torch/torch.h>

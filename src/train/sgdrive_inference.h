@@ -1,6 +1,6 @@
 // What the SGDrive agent computes for a scene before the planner samples (docs/reference/sgdrive.md §10 steps
 // 1–4): the stage-1 features of the history the agent sees, then one prefill of the frozen stage-1
-// model for the query states. The stage-2 cache (train/sgdrive_agent.h) stores the same inputs,
+// model for the query states. The stage-2 cache (train/stage2_train.h) stores the same inputs,
 // computed from the data set's scene instead of the agent's view: both go through planner_inputs.
 #pragma once
 

@@ -11,7 +11,8 @@
 #include "common/error.h"
 #include "model/vlm/safetensors.h"
 #include "train/checkpoint.h"
-#include "train/ego_mlp_agent.h"
+#include "learned_agents/ego_mlp_agent.h"
+#include "train/ego_mlp_train.h"
 #include "simworld/generate.h"
 
 namespace sgdrive {

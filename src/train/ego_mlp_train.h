@@ -1,13 +1,12 @@
-// NAVSIM's Ego Status MLP baseline, trained and served (docs/reference/navsim.md §1, §10). Torch-free, so the
-// CLI and the evaluator can use it without the torch precompiled header.
+// NAVSIM's Ego Status MLP baseline, trained (docs/reference/navsim.md §1, §10). Torch-free, so the
+// CLI can call it without the torch precompiled header; the agent that drives with a run is
+// learned_agents/ego_mlp_agent.h.
 //
 //   sgdrive train ego-mlp --data D --out RUN      →  train_ego_mlp
-//   load_ego_mlp_agent(RUN)->plan(input)          →  8 poses from the current ego status only
 #pragma once
 
 #include <array>
 #include <cstdint>
-#include <memory>
 #include <string>
 
 #include "agents/agent.h"
@@ -39,8 +38,5 @@ struct EgoMlpTrainReport {
 };
 
 EgoMlpTrainReport train_ego_mlp(const EgoMlpTrainOptions& options);
-
-// The agent of a run's latest checkpoint (its config.json gives the network's shape).
-std::unique_ptr<Agent> load_ego_mlp_agent(const std::string& run_dir);
 
 }  // namespace sgdrive

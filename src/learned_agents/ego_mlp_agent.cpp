@@ -1,17 +1,11 @@
-#include "train/ego_mlp_agent.h"
+#include "learned_agents/ego_mlp_agent.h"
 
 #include "model/ego_mlp.h"
 #include "train/checkpoint.h"
 #include "train/ego_mlp_run.h"
+#include "train/ego_mlp_train.h"
 
 namespace sgdrive {
-
-std::array<float, 8> ego_status_features(const AgentInput& input) {
-  const AgentEgoStatus& now = input.current();
-  const std::array<float, 4>& c = now.command;
-  return {float(now.velocity.x), float(now.velocity.y), float(now.acceleration.x), float(now.acceleration.y),
-          c[0], c[1], c[2], c[3]};
-}
 
 namespace {
 
