@@ -7,6 +7,9 @@
 namespace sgdrive {
 namespace {
 
+// Text cut to a length fit for an error message.
+std::string excerpt(const std::string& text) { return text.size() > 60 ? text.substr(0, 60) + "..." : text; }
+
 // nlohmann's own DOM builder, with a depth limit and a check for repeated keys on the way. The
 // SAX interface is static (a template parameter of sax_parse), so these members hide the base's.
 class StrictDomParser : public nlohmann::detail::json_sax_dom_parser<nlohmann::json> {
@@ -45,7 +48,6 @@ class StrictDomParser : public nlohmann::detail::json_sax_dom_parser<nlohmann::j
   }
 
  private:
-  static std::string excerpt(const std::string& text) { return text.size() > 60 ? text.substr(0, 60) + "..." : text; }
   void enter() {
     if (++depth_ > kMaxJsonDepth) fail("{}: JSON nested deeper than {} levels", where_, kMaxJsonDepth);
   }
@@ -89,8 +91,7 @@ std::vector<std::string> json_differences(const nlohmann::json& a, const nlohman
 }
 
 std::string json_excerpt(const nlohmann::json& value) {
-  std::string text = value.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
-  return text.size() > 60 ? text.substr(0, 60) + "..." : text;
+  return excerpt(value.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
 }
 
 ConfigReader::ConfigReader(nlohmann::json object, std::string where)

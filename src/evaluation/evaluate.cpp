@@ -30,12 +30,14 @@ void report_unused_trajectories(const Agent& agent, const std::vector<std::strin
                  split);
 }
 
+// Unscored scenes are counted in full and explained for the first few (the CSV marks every one).
+constexpr size_t kShownFailures = 3;
+
 // The CSV and the summary (printed and as JSON) of one metric's rows.
 void write_results(const EvaluateRequest& request, Metric metric, const std::vector<SceneRow>& rows, double seconds,
                    const std::map<std::string, double>& agent_counters) {
   const std::string name = metric_name(metric);
-  constexpr int kShownFailures = 3;  // the CSV marks every invalid scene; the log explains a few
-  int failed = 0;
+  size_t failed = 0;
   for (const SceneRow& r : rows)
     if (!r.valid && ++failed <= kShownFailures) spdlog::warn("scene {} not scored ({}): {}", r.token, name, r.error);
   if (failed > kShownFailures) spdlog::warn("{} more scenes not scored ({})", failed - kShownFailures, name);
@@ -67,17 +69,15 @@ void write_results(const EvaluateRequest& request, Metric metric, const std::vec
 }
 
 void require_all_scored(const EvaluateRequest& request, Metric metric, const std::vector<SceneRow>& rows) {
-  std::vector<const SceneRow*> invalid;
-  for (const SceneRow& r : rows)
-    if (!r.valid) invalid.push_back(&r);
-  if (invalid.empty()) return;
+  size_t invalid = 0;
   std::vector<std::string> first;
-  for (size_t i = 0; i < std::min<size_t>(invalid.size(), 3); ++i)
-    first.push_back(fmt::format("scene {}: {}", invalid[i]->token, invalid[i]->error));
+  for (const SceneRow& r : rows)
+    if (!r.valid && ++invalid <= kShownFailures) first.push_back(fmt::format("scene {}: {}", r.token, r.error));
+  if (invalid == 0) return;
   fail("{}: {} of {} scenes of split '{}' could not be scored with {} ({}{}); --allow-invalid writes the results "
        "with them marked invalid",
-       request.data, invalid.size(), rows.size(), request.split, metric_name(metric), fmt::join(first, "; "),
-       invalid.size() > first.size() ? "; ..." : "");
+       request.data, invalid, rows.size(), request.split, metric_name(metric), fmt::join(first, "; "),
+       invalid > first.size() ? "; ..." : "");
 }
 
 // Every file the evaluation writes is none of the files it reads.

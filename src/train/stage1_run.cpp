@@ -265,13 +265,18 @@ WorldRunConfig parse_world_run_config(const std::string& text, const std::string
 
 namespace {
 
+// The config section's frozen prefixes must name parameters of the module it trains.
+void require_frozen_prefixes(const torch::nn::Module& module, const std::vector<std::string>& frozen,
+                             const std::string& where, const char* section) {
+  const std::string prefix = unmatched_frozen_prefix(module, frozen);
+  require(prefix.empty(), "{}: {}: field 'frozen': prefix '{}' matches no parameter", where, section, prefix);
+}
+
 // Each stage's frozen prefixes must name parameters of the network: a typo in stage 1b's is an
 // error before the first step, not after the vision pretraining and stage 1a.
 void require_frozen_prefixes(const SGDrive& model, const WorldRunConfig& config, const std::string& where) {
-  for (const auto& [stage, train] : {std::pair{"stage1a", &config.stage1a}, std::pair{"stage1b", &config.stage1b}}) {
-    const std::string prefix = unmatched_frozen_prefix(*model, train->frozen);
-    require(prefix.empty(), "{}: {}: field 'frozen': prefix '{}' matches no parameter", where, stage, prefix);
-  }
+  require_frozen_prefixes(*model, config.stage1a.frozen, where, "stage1a");
+  require_frozen_prefixes(*model, config.stage1b.frozen, where, "stage1b");
 }
 
 }  // namespace
@@ -282,11 +287,9 @@ void check_world_run_config(const std::string& name_or_path) {
   const WorldRunConfig config = parse_world_run_config(text, where);
   SGDrive model = make_sgdrive(config);
   require_frozen_prefixes(model, config, where);
-  if (config.vision_pretraining.enabled) {  // it trains a module of its own names
-    const std::string prefix = unmatched_frozen_prefix(VisionPretrainer(model), config.vision_pretraining.train.frozen);
-    require(prefix.empty(), "{}: vision_pretraining: train: field 'frozen': prefix '{}' matches no parameter", where,
-            prefix);
-  }
+  if (config.vision_pretraining.enabled)  // it trains a module of its own names
+    require_frozen_prefixes(VisionPretrainer(model), config.vision_pretraining.train.frozen, where,
+                            "vision_pretraining: train");
 }
 
 std::string world_run_config_text(const std::string& name_or_path, std::string& where) {
