@@ -34,7 +34,8 @@ void prepare_log(const TrainRun& run, bool resume, int64_t resumed_step) {
     std::istringstream lines(read_file(log_path(run)));
     for (std::string line; std::getline(lines, line);) {
       const nlohmann::json row = parse_json_or_null(line);  // a killed writer's last line may be cut
-      if (row.is_object() && row["step"].is_number_integer() && row["step"].get<int64_t>() <= resumed_step)
+      const auto step = row.find("step");  // end() for a cut line (null) or a row without one
+      if (step != row.end() && step->is_number_integer() && step->get<int64_t>() <= resumed_step)
         kept += line + "\n";
     }
   }

@@ -144,6 +144,8 @@ TEST_F(EgoMlpWorld, ResumedRunIsBitIdenticalToAnUninterruptedOne) {
   split.stop_after = 0;
   split.resume = true;
   split.config_path.clear();  // the run's own config.json
+  // Rows the resume drops: one without a step, one a killed writer cut.
+  std::ofstream(fs::path(split.out) / "log.jsonl", std::ios::app) << "{}\n{\"step\": 3, \"lo";
   const EgoMlpTrainReport resumed = train_ego_mlp(split);
   EXPECT_EQ(resumed.start_step, 10);
   EXPECT_EQ(resumed.steps, 20);
